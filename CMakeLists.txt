@@ -38,9 +38,9 @@ include(HairgraphNode)
 
 # Where the sources know the shared assets and samples are.
 get_filename_component(HAIRGRAPH_SHARED_DIR ${CMAKE_SOURCE_DIR}/../shared ABSOLUTE)
-add_compile_definitions(HAIRGRAPH_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-                        HAIRGRAPH_SHARED_DIR="${HAIRGRAPH_SHARED_DIR}"
-                        HAIRGRAPH_PLUGIN_DIR="${HAIRGRAPH_PLUGIN_DIR}")
+# They go in a generated header rather than on every command line, so that a compiler cache
+# (ccache with CCACHE_BASEDIR) shares objects between checkouts in different folders.
+configure_file(core/paths.h.in ${CMAKE_BINARY_DIR}/generated/hairgraph/paths.h @ONLY)
 
 add_subdirectory(core)
 

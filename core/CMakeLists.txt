@@ -6,7 +6,8 @@ file(GLOB _core_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 list(REMOVE_ITEM _core_src ${_core_tests} "")
 
 add_library(hairgraph_core SHARED ${_core_src})
-target_include_directories(hairgraph_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(hairgraph_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                                                 ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(hairgraph_core PUBLIC
   ${OpenCV_LIBS} OpenImageIO::OpenImageIO OpenMeshCore OpenMeshTools OpenVDB::openvdb
   Eigen3::Eigen TBB::tbb yaml-cpp Threads::Threads ${CMAKE_DL_LIBS}

@@ -1,5 +1,6 @@
 // Graph files: parse (keeping every Mark), validate against the plugins' specs, expand
 // per-view nodes into instances. Nothing here runs a node.
+#include "hairgraph/paths.h"
 #include "hairgraph/graph.h"
 
 #include <algorithm>

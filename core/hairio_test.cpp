@@ -1,3 +1,4 @@
+#include "hairgraph/paths.h"
 #include "hairgraph/hairio.h"
 
 #include "hairgraph/node.h"

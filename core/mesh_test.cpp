@@ -1,3 +1,4 @@
+#include "hairgraph/paths.h"
 #include <OpenMesh/Core/IO/MeshIO.hh>
 
 #include "hairgraph/mesh.h"

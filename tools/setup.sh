@@ -45,7 +45,13 @@ if [ "$install" = 1 ]; then
 fi
 
 jobs="$(nproc)"
-[ -f build/build.ninja ] || cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release
+# A compiler cache, when there is one, makes rebuilds and extra checkouts cheap.
+launcher=()
+if command -v ccache >/dev/null; then
+  launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+  export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$(cd .. && pwd)}"
+fi
+[ -f build/build.ninja ] || cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release "${launcher[@]}"
 ninja -C build -j "$jobs"
 echo "setup: built build/bin/hairgraph"
 

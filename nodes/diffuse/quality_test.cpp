@@ -2,6 +2,7 @@
 // (samples/<style>/ from tools/synth). Skipped when the captures are absent. Prints the
 // figures that the nodes' READMEs quote; asserts the targets.
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#include "hairgraph/paths.h"
 #include "diffuse.h"
 #include "hull.h"
 #include "orient2d.h"

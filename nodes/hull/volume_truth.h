@@ -3,6 +3,7 @@
 /// a synthetic capture's truth (strands, pose, cameras) turned into voxel truth.
 #pragma once
 
+#include "hairgraph/paths.h"
 #include "hull.h"
 
 #include <hairgraph/node.h>

@@ -1,5 +1,6 @@
 // orient2d speed on a 540 x 720 view: one core per view, and 8 views on 2 cores.
 //   build/bin/orient2d_bench [--benchmark_filter=...]
+#include "hairgraph/paths.h"
 #include "orient2d.h"
 
 #include <hairgraph/image.h>

@@ -1,6 +1,7 @@
 // orient2d on a synthetic capture with truth (samples/<style>/, written by tools/synth): median
 // undirected angle error on the confident pixels inside the true mask. Skipped when the sample
 // is absent.
+#include "hairgraph/paths.h"
 #include "orient2d.h"
 
 #include <hairgraph/image.h>

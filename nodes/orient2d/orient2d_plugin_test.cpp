@@ -1,5 +1,6 @@
 // The plugin end to end, with a minimal NodeContext: reads a grey PNG and a mask, writes the
 // orientation EXR (readable, same angles as the library) and the picture.
+#include "hairgraph/paths.h"
 #include "orient2d.h"
 
 #include <hairgraph/image.h>

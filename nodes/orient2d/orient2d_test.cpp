@@ -1,5 +1,6 @@
 // orient2d: kernels against eq. 2, angles on synthetic lines in the orient_map.h convention,
 // confidence, mask, refinement, basis vs exact filtering.
+#include "hairgraph/paths.h"
 #include "orient2d.h"
 
 #include <hairgraph/node.h>

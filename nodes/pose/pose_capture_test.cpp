@@ -1,6 +1,7 @@
 // Pose and landmarks on synthetic captures (tools/synth) against their truth: pose from the
 // true landmarks and from dlib's detections (single shot and the jittered-crop video).
 // Captures: samples/bob, or the folders in $HAIRGRAPH_CAPTURES (colon separated).
+#include "hairgraph/paths.h"
 #include <gtest/gtest.h>
 
 #include <filesystem>

@@ -2,6 +2,7 @@
 // known pose and known per-view camera perturbations, noise, outliers and bad input.
 // OpenMesh's property arrays trip GCC 12's -Wmaybe-uninitialized when a test builds a mesh.
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#include "hairgraph/paths.h"
 #include "pose.h"
 
 #include <gtest/gtest.h>

@@ -1,5 +1,6 @@
 // Tests of the segmentation algorithm on constructed scenes with a known hair mask, and
 // (when present) on the synthetic samples' truth masks.
+#include "hairgraph/paths.h"
 #include "segment.h"
 
 #include <gtest/gtest.h>

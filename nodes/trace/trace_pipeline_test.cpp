@@ -3,6 +3,7 @@
 // compared with the true strands in the template frame (the measures: precision at
 // 10 mm / 45 deg, guides leaving the true hair by more than 2 cm). Skipped without samples.
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#include "hairgraph/paths.h"
 #include "diffuse.h"
 #include "hull.h"
 #include "orient3d.h"

@@ -1,6 +1,7 @@
 // Quality and speed of the tracker on fields made from real hairstyles: the true strands'
 // tangents are voxelised as tensors (like diffuse's output), trace starts from true roots, and
 // the traced strands are compared with the true ones. Prints figures; asserts loose bounds.
+#include "hairgraph/paths.h"
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>

@@ -1,4 +1,5 @@
 // Plugin loading: the search path, the descriptor, and refusal of another ABI.
+#include "hairgraph/paths.h"
 #include "hairgraph/plugin.h"
 
 #include "helpers.h"

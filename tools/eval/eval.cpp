@@ -1,4 +1,5 @@
 // Metrics of hairgraph-eval.
+#include "hairgraph/paths.h"
 #include "eval.h"
 
 #include "hairgraph/camera.h"

@@ -1,4 +1,5 @@
 // The growth mesh lies on the template head's scalp, points outward, and spares the face.
+#include "hairgraph/paths.h"
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>

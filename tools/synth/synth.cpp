@@ -1,4 +1,5 @@
 // Synthetic capture: grow (or read) hair, frame it, render the views, write the truth.
+#include "hairgraph/paths.h"
 #include "synth.h"
 
 #include <hairgraph/fs.h>

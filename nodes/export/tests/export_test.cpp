@@ -1,4 +1,5 @@
 // Resampling, pose inversion, root pinning, and the whole export writing every file.
+#include "hairgraph/paths.h"
 #include "export.h"
 #include "fbx.h"
 #include "test_util.h"

@@ -1,5 +1,6 @@
 // TressFX .tfx header, sizes and round trip (against the real files' layout); USD .usda
 // BasisCurves round trip.
+#include "hairgraph/paths.h"
 #include "export.h"
 #include "test_util.h"
 #include "tfx.h"
