@@ -367,6 +367,110 @@ double fractionOutside(const Strands& s, const VoxelMask& volume, double spacing
   return double(out) / double(pts.size());
 }
 
+namespace {
+
+// Squared distance transform of one line (Felzenszwalb & Huttenlocher, "Distance transforms
+// of sampled functions", 2012): f[q] = min_p (q - p)^2 + f[p], in place.
+void edt1d(double* f, size_t n, size_t stride, std::vector<double>& g, std::vector<int>& v,
+           std::vector<double>& z) {
+  g.resize(n);
+  v.resize(n);
+  z.resize(n + 1);
+  for (size_t q = 0; q < n; ++q) g[q] = f[q * stride];
+  int k = 0;
+  v[0] = 0;
+  z[0] = -1e300;
+  z[1] = 1e300;
+  auto cross = [&](int q, int r) {
+    return ((g[size_t(q)] + double(q) * q) - (g[size_t(r)] + double(r) * r)) / (2.0 * (q - r));
+  };
+  for (int q = 1; q < int(n); ++q) {
+    double s = cross(q, v[size_t(k)]);
+    while (s <= z[size_t(k)]) s = cross(q, v[size_t(--k)]);  // z[0] = -inf stops it
+    ++k;
+    v[size_t(k)] = q;
+    z[size_t(k)] = s;
+    z[size_t(k) + 1] = 1e300;
+  }
+  k = 0;
+  for (int q = 0; q < int(n); ++q) {
+    while (z[size_t(k) + 1] < q) ++k;
+    const int r = v[size_t(k)];
+    f[size_t(q) * stride] = double(q - r) * (q - r) + g[size_t(r)];
+  }
+}
+
+}  // namespace
+
+VolumeDistance::VolumeDistance(const VoxelMask& volume, double reach) : reach_(reach) {
+  const GridFrame& f = volume.frame;
+  const int pad = std::max(0, int(std::ceil(reach / f.voxel)));
+  frame_ = f;
+  frame_.origin = f.origin - Eigen::Vector3d::Constant(pad * f.voxel);
+  frame_.nx = f.nx + 2 * pad;
+  frame_.ny = f.ny + 2 * pad;
+  frame_.nz = f.nz + 2 * pad;
+  constexpr double kFar = 1e12;  // "no voxel": finite, so the parabola algebra stays exact
+  std::vector<double> d(frame_.size(), kFar);
+  bool any = false;
+  for (int k = 0; k < f.nz; ++k)
+    for (int j = 0; j < f.ny; ++j)
+      for (int i = 0; i < f.nx; ++i)
+        if (volume.on[f.index(i, j, k)]) {
+          d[frame_.index(i + pad, j + pad, k + pad)] = 0;
+          any = true;
+        }
+  const size_t nx = size_t(frame_.nx), ny = size_t(frame_.ny), nz = size_t(frame_.nz);
+  if (any) {
+    std::vector<double> g, z;
+    std::vector<int> v;
+    for (size_t k = 0; k < nz; ++k)
+      for (size_t j = 0; j < ny; ++j) edt1d(&d[(k * ny + j) * nx], nx, 1, g, v, z);
+    for (size_t k = 0; k < nz; ++k)
+      for (size_t i = 0; i < nx; ++i) edt1d(&d[k * ny * nx + i], ny, nx, g, v, z);
+    for (size_t j = 0; j < ny; ++j)
+      for (size_t i = 0; i < nx; ++i) edt1d(&d[j * nx + i], nz, nx * ny, g, v, z);
+  }
+  dist_.resize(d.size());
+  for (size_t i = 0; i < d.size(); ++i) dist_[i] = float(std::sqrt(d[i]) * f.voxel);
+}
+
+double VolumeDistance::operator()(const Eigen::Vector3d& p) const {
+  const Eigen::Vector3d v = frame_.toVoxel(p);
+  const int i = int(std::lround(v.x())), j = int(std::lround(v.y())), k = int(std::lround(v.z()));
+  if (!frame_.inside(i, j, k)) return reach_;  // beyond the padded frame: at least reach
+  return dist_[frame_.index(i, j, k)];
+}
+
+std::vector<double> strandExcursions(const Strands& s, const VolumeDistance& dist, double spacing) {
+  std::vector<double> out(s.count(), 0.0);
+  for (size_t i = 0; i < s.count(); ++i) {
+    Strands one;
+    one.add(std::vector<Eigen::Vector3f>(s.strand(i), s.strand(i) + s.size(i)));
+    const OrientedPoints pts = resample(one, spacing);
+    double worst = s.size(i) ? dist(s.strand(i)[0].cast<double>()) : 0.0;
+    for (const auto& p : pts.p) worst = std::max(worst, dist(p.cast<double>()));
+    out[i] = worst;
+  }
+  return out;
+}
+
+bool isUShape(const Eigen::Vector3f* p, size_t n, double depth) {
+  if (n < 3) return false;
+  // A vertex k is the bottom of a U when some earlier vertex is more than depth above it and
+  // so is some later one (the water a strand would trap).
+  std::vector<float> after(n);
+  after[n - 1] = p[n - 1].y();
+  for (size_t k = n - 1; k-- > 0;) after[k] = std::max(after[k + 1], p[k].y());
+  float before = p[0].y();
+  for (size_t k = 1; k + 1 < n; ++k) {
+    before = std::max(before, p[k].y());
+    const double y = p[k].y();
+    if (before - y > depth && after[k] - y > depth) return true;
+  }
+  return false;
+}
+
 VolumeScore volumeScore(const std::vector<float>& hull, const VoxelMask& truth) {
   if (hull.size() != truth.on.size()) throw Error("volume score: grids of different sizes");
   VolumeScore v;
@@ -720,15 +824,16 @@ Report evaluate(const Options& opt) {
     const OrientedPoints tp = resample(*truth, opt.spacing_cm);
     const OrientedPoints gp = resample(guides, opt.spacing_cm);
     OrientedPoints ip = gp;
+    std::optional<TriMesh> growth;
     if (exists(growth_path)) {
-      const TriMesh growth = readMesh(growth_path);
-      if (growth.n_vertices() == guides.count()) {
-        const size_t n = std::max(truth->count(), 4 * size_t(growth.n_faces()));
-        const Strands interp = interpolateGuides(guides, growth, n, opt.seed, true);
+      growth = readMesh(growth_path);
+      if (growth->n_vertices() == guides.count()) {
+        const size_t n = std::max(truth->count(), 4 * size_t(growth->n_faces()));
+        const Strands interp = interpolateGuides(guides, *growth, n, opt.seed, true);
         sr.interpolated = interp.count() - guides.count();
         ip = resample(interp, opt.spacing_cm);
       } else {
-        rep.notes.push_back(growth_path + ": " + std::to_string(growth.n_vertices()) +
+        rep.notes.push_back(growth_path + ": " + std::to_string(growth->n_vertices()) +
                             " vertices for " + std::to_string(guides.count()) +
                             " guides; recall uses the guides only");
       }
@@ -742,6 +847,30 @@ Report evaluate(const Options& opt) {
     const VoxelMask vol = voxelizeStrands(*truth, opt.volume_voxel_cm, 1);
     sr.outside_fraction = fractionOutside(guides, vol, opt.spacing_cm);
     say("outside fraction");
+    {
+      const VolumeDistance dist(vol, 10.0);
+      const std::vector<double> ex = strandExcursions(guides, dist, opt.spacing_cm);
+      sr.excursion = stats(ex);
+      sr.excursion_limit_cm = opt.excursion_limit_cm;
+      for (double e : ex) sr.guides_beyond += e > opt.excursion_limit_cm;
+    }
+    sr.u_depth_cm = opt.u_depth_cm;
+    sr.vertices_min = guides.count() ? guides.size(0) : 0;
+    for (size_t i = 0; i < guides.count(); ++i) {
+      sr.u_shapes += isUShape(guides.strand(i), guides.size(i), opt.u_depth_cm);
+      sr.vertices_min = std::min(sr.vertices_min, guides.size(i));
+      sr.vertices_max = std::max(sr.vertices_max, guides.size(i));
+    }
+    if (growth && growth->n_vertices() == guides.count()) {
+      sr.root_offset_max_cm = 0;
+      for (size_t i = 0; i < guides.count(); ++i) {
+        const auto& q = growth->point(growth->vertex_handle(unsigned(i)));
+        const Eigen::Vector3d v(q[0], q[1], q[2]);
+        const double off = guides.size(i) ? (guides.strand(i)[0].cast<double>() - v).norm() : 1e30;
+        sr.root_offset_max_cm = std::max(sr.root_offset_max_cm, off);
+      }
+    }
+    say("excursions and shapes");
     if (exists(T + "/head.obj")) sr.root_distance = rootDistance(guides, readMesh(T + "/head.obj"));
     else rep.notes.push_back("no truth head.obj: root distance skipped");
     rep.strands = sr;
@@ -832,7 +961,14 @@ std::string toJson(const Report& r) {
         << num(p.recall) << ", \"f1\": " << num(p.f1) << "}";
     }
     o << "], \"outside_fraction\": " << num(s.outside_fraction)
-      << ", \"root_distance_cm\": " << json(s.root_distance) << "}";
+      << ", \"root_distance_cm\": " << json(s.root_distance)
+      << ", \"excursion_cm\": " << json(s.excursion)
+      << ", \"excursion_limit_cm\": " << num(s.excursion_limit_cm)
+      << ", \"guides_beyond_limit\": " << s.guides_beyond
+      << ", \"u_depth_cm\": " << num(s.u_depth_cm) << ", \"u_shapes\": " << s.u_shapes
+      << ", \"vertices_min\": " << s.vertices_min << ", \"vertices_max\": " << s.vertices_max
+      << ", \"root_offset_max_cm\": "
+      << (s.root_offset_max_cm < 0 ? std::string("null") : num(s.root_offset_max_cm)) << "}";
   }
   o << ",\n  \"notes\": [";
   for (size_t i = 0; i < r.notes.size(); ++i) o << (i ? ", " : "") << quote(r.notes[i]);
@@ -908,6 +1044,20 @@ std::string toTable(const Report& r) {
                   100 * s.outside_fraction, s.root_distance.median, s.root_distance.p90,
                   s.root_distance.max);
     o << b;
+    std::snprintf(b, sizeof b,
+                  "  guides leaving the true hair volume: %zu by more than %.0f cm (farthest "
+                  "%.2f cm, median %.2f cm)\n"
+                  "  U-shaped guides (fall and rise by > %.0f cm): %zu\n"
+                  "  vertices per guide: %zu..%zu",
+                  s.guides_beyond, s.excursion_limit_cm, s.excursion.max, s.excursion.median,
+                  s.u_depth_cm, s.u_shapes, s.vertices_min, s.vertices_max);
+    o << b;
+    if (s.root_offset_max_cm >= 0) {
+      std::snprintf(b, sizeof b, "; roots on their growth-mesh vertex within %.4f cm",
+                    s.root_offset_max_cm);
+      o << b;
+    }
+    o << "\n";
   }
   for (const auto& n : r.notes) o << "note: " << n << "\n";
   return o.str();

@@ -95,6 +95,30 @@ void dilate(VoxelMask& m, int voxels);
 /// Fraction of the strands' length (sampled every `spacing`) outside the volume.
 double fractionOutside(const Strands& s, const VoxelMask& volume, double spacing = 0.1);
 
+/// Euclidean distance from points to a voxel set: the exact distance transform of `volume`
+/// (voxel centre to the nearest filled voxel centre) on its frame padded by `reach` (world
+/// units); 0 inside, and points beyond the padded frame get at least `reach`.
+class VolumeDistance {
+ public:
+  VolumeDistance(const VoxelMask& volume, double reach);
+  double operator()(const Eigen::Vector3d& p) const;
+
+ private:
+  GridFrame frame_;
+  std::vector<float> dist_;  ///< world units, per voxel of frame_
+  double reach_ = 0;
+};
+
+/// Per strand, how far it leaves the volume: the largest distance of its points (sampled
+/// every `spacing`) to the volume, in world units (0 when it stays inside).
+std::vector<double> strandExcursions(const Strands& s, const VolumeDistance& dist,
+                                     double spacing = 0.1);
+
+/// A U-shape: the strand falls by more than `depth` from an earlier point to its lowest
+/// point and rises again by more than `depth` after it (Y up). Strands that only fall, only
+/// rise, or whose tip lifts by less than `depth` (an S-tip, a curl) are not U-shapes.
+bool isUShape(const Eigen::Vector3f* p, size_t n, double depth);
+
 struct DistanceStats {
   size_t count = 0;
   double median = 0, p90 = 0, max = 0, mean = 0;
@@ -146,6 +170,16 @@ struct StrandReport {
   std::vector<PrScore> scores;
   double outside_fraction = 0;   ///< of guide length, outside the true hair volume
   DistanceStats root_distance;   ///< cm, guide roots to the true head
+  /// Per guide, its largest distance to the true hair volume (cm; 0 when it stays in).
+  DistanceStats excursion;
+  size_t guides_beyond = 0;  ///< guides whose excursion exceeds excursion_limit_cm
+  double excursion_limit_cm = 2;
+  size_t u_shapes = 0;  ///< guides that fall and rise again by more than u_depth_cm
+  double u_depth_cm = 2;
+  size_t vertices_min = 0, vertices_max = 0;  ///< vertices per guide
+  /// Largest distance of guide i's root from growth-mesh vertex i (cm); negative when the
+  /// growth mesh does not have one vertex per guide.
+  double root_offset_max_cm = -1;
 };
 struct ViewReport {
   std::string view;
@@ -172,6 +206,8 @@ struct Options {
   std::vector<Threshold> thresholds = defaultThresholds();
   double spacing_cm = 0.1;
   double volume_voxel_cm = 0.5;
+  double excursion_limit_cm = 2;  ///< guides leaving the true volume by more are counted
+  double u_depth_cm = 2;          ///< fall and rise of a U-shape
   unsigned seed = 1;
   bool verbose = false;  ///< stage timings on stderr
 };

@@ -330,3 +330,86 @@ TEST(Eval, RootDistanceMatchesBruteForce) {
   EXPECT_NEAR(fast.median, b.median, 0.05);
   EXPECT_NEAR(fast.max, b.max, 0.05);
 }
+
+TEST(Eval, VolumeDistanceIsTheExactDistanceTransform) {
+  // A random sparse voxel set; the transform must equal the brute-force distance between
+  // voxel centres, inside the frame and in its padding.
+  VoxelMask m;
+  m.frame.voxel = 0.5;
+  m.frame.origin = Eigen::Vector3d(-3, 1, 2);
+  m.frame.nx = 13;
+  m.frame.ny = 9;
+  m.frame.nz = 11;
+  m.on.assign(m.frame.size(), 0);
+  std::mt19937 rng(7);
+  std::vector<Eigen::Vector3d> centres;
+  for (size_t i = 0; i < m.frame.size(); ++i)
+    if (rng() % 40 == 0) m.on[i] = 1;
+  for (int k = 0; k < m.frame.nz; ++k)
+    for (int j = 0; j < m.frame.ny; ++j)
+      for (int i = 0; i < m.frame.nx; ++i)
+        if (m.on[m.frame.index(i, j, k)])
+          centres.push_back(m.frame.origin + 0.5 * Eigen::Vector3d(i, j, k));
+  ASSERT_GT(centres.size(), 5u);
+  const VolumeDistance dist(m, 2.0);
+  std::uniform_int_distribution<int> I(-6, 18);
+  for (int n = 0; n < 500; ++n) {
+    const Eigen::Vector3d p = m.frame.origin + 0.5 * Eigen::Vector3d(I(rng), I(rng), I(rng));
+    double best = 1e300;
+    for (const auto& c : centres) best = std::min(best, (p - c).norm());
+    const Eigen::Vector3d v = (p - m.frame.origin) / 0.5;
+    const bool padded = v.minCoeff() >= -4 && v.x() <= 16 && v.y() <= 12 && v.z() <= 14;
+    if (padded)
+      EXPECT_NEAR(dist(p), best, 1e-5) << p.transpose();
+    else
+      EXPECT_TRUE(dist(p) == 2.0 && best >= 2.0) << p.transpose();
+  }
+  // Beyond the padded frame: at least the reach.
+  EXPECT_GE(dist(m.frame.origin - Eigen::Vector3d(10, 0, 0)), 2.0);
+  // Inside a filled voxel: 0.
+  EXPECT_EQ(dist(centres[0]), 0.0);
+}
+
+TEST(Eval, ExcursionOfAStrandLeavingTheVolume) {
+  // Volume: one true strand along -y; a guide follows it for 5 cm, then turns 3 cm sideways.
+  Strands truth;
+  truth.add({Eigen::Vector3f(0, 0, 0), Eigen::Vector3f(0, -10, 0)});
+  const VoxelMask vol = voxelizeStrands(truth, 0.5, 1);
+  const VolumeDistance dist(vol, 10);
+  Strands g;
+  g.add({Eigen::Vector3f(0, 0, 0), Eigen::Vector3f(0, -5, 0)});
+  g.add({Eigen::Vector3f(0, 0, 0), Eigen::Vector3f(0, -5, 0), Eigen::Vector3f(3, -5, 0)});
+  const std::vector<double> ex = strandExcursions(g, dist, 0.1);
+  ASSERT_EQ(ex.size(), 2u);
+  EXPECT_EQ(ex[0], 0.0);
+  // The volume reaches one voxel (0.5 cm) beyond the strand: 3 - 0.5 up to voxel rounding.
+  EXPECT_NEAR(ex[1], 2.5, 0.26);
+}
+
+TEST(Eval, UShapesAndWhatIsNotOne) {
+  auto line = [](std::initializer_list<float> ys) {
+    std::vector<Eigen::Vector3f> p;
+    float x = 0;
+    for (float y : ys) p.emplace_back(x += 0.5f, y, 0);
+    return p;
+  };
+  // Down 10 cm, back up 6: a U.
+  auto u = line({0, -2, -4, -6, -8, -10, -8, -6, -4});
+  EXPECT_TRUE(isUShape(u.data(), u.size(), 2));
+  // Down 10, the tip lifts 1.5 cm (an S-tip): not a U at 2 cm.
+  auto s = line({0, -2, -4, -6, -8, -10, -9, -8.5f});
+  EXPECT_FALSE(isUShape(s.data(), s.size(), 2));
+  // A root that rises first, then falls (a quiff): not a U.
+  auto q = line({0, 2, 3, 2, 0, -3, -6});
+  EXPECT_FALSE(isUShape(q.data(), q.size(), 2));
+  // Curls of 1.2 cm on the way down: not a U.
+  std::vector<Eigen::Vector3f> c;
+  for (int k = 0; k < 200; ++k) {
+    const float t = 0.1f * k;
+    c.emplace_back(0.6f * std::cos(t * 3), -t + 0.6f * std::sin(t * 3), 0.6f * std::sin(t * 3));
+  }
+  EXPECT_FALSE(isUShape(c.data(), c.size(), 2));
+  // A U in the middle of a long strand, its global lowest point at the tip.
+  auto m = line({0, -4, -8, -4, 0, -5, -10, -15});
+  EXPECT_TRUE(isUShape(m.data(), m.size(), 2));
+}

@@ -5,6 +5,7 @@
 #include "hairgraph/node.h"
 
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <iostream>
@@ -12,9 +13,12 @@
 namespace {
 void usage() {
   std::fprintf(stderr,
-               "usage: hairgraph-eval --truth DIR --result DIR [--json FILE] [--growth FILE.obj] [-v]\n"
+               "usage: hairgraph-eval --truth DIR --result DIR [--json FILE] [--growth FILE.obj]\n"
+               "                      [--excursion CM] [--u-depth CM] [-v]\n"
                "  DIR of --truth: a capture's truth/ folder (or the capture, holding truth/)\n"
-               "  DIR of --result: a run's --out folder (or its stages/ folder)\n");
+               "  DIR of --result: a run's --out folder (or its stages/ folder)\n"
+               "  --excursion: guides leaving the true hair volume by more are counted (2 cm)\n"
+               "  --u-depth: fall and rise of a U-shaped guide (2 cm)\n");
 }
 }  // namespace
 
@@ -31,10 +35,22 @@ int main(int argc, char** argv) {
       }
       return argv[++i];
     };
+    auto number = [&]() {
+      const std::string v = value();
+      char* end = nullptr;
+      const double x = std::strtod(v.c_str(), &end);
+      if (v.empty() || *end || !(x > 0)) {
+        std::fprintf(stderr, "hairgraph-eval: %s needs a positive number of cm, not '%s'\n", a.c_str(), v.c_str());
+        std::exit(2);
+      }
+      return x;
+    };
     if (a == "--truth") opt.truth_dir = value();
     else if (a == "--result") opt.result_dir = value();
     else if (a == "--json") json = value();
     else if (a == "--growth") opt.growth_mesh = value();
+    else if (a == "--excursion") opt.excursion_limit_cm = number();
+    else if (a == "--u-depth") opt.u_depth_cm = number();
     else if (a == "-v" || a == "--verbose") opt.verbose = true;
     else if (a == "-h" || a == "--help") {
       usage();
