@@ -76,12 +76,14 @@ def copyWithoutTruth(cap, dst):
             shutil.copy2(src, dst)
 
 
-def runGraph(args, graph, capture, out, cache, env):
+def runGraph(args, graph, capture, out, cache, env, sets=()):
     report = out + ".report.json"
     if args.reuse and os.path.exists(report) and os.path.exists(os.path.join(out, "stages", "strands.hgs")):
         return 0.0
     cmd = [os.path.join(args.bin, "hairgraph"), "run", os.path.join(ROOT, "graphs", graph),
            "--capture", capture, "--out", out, "--cache", cache, "--report", report, "--plain"]
+    for s in sets:
+        cmd += ["--set", s]
     return run(cmd, out + ".log", env)
 
 
@@ -169,7 +171,7 @@ def table(rows):
     head = ["style"]
     for d, a in THRESHOLDS:
         head += ["F1 %g mm/%g° ours" % (d * 10, a), "base"]
-    head += ["margin @5 mm", "P / R @10 mm ours", "P / R @10 mm base", "mask IoU", "pose rot °",
+    head += ["margin @5 mm", "P / R @10 mm ours", "P / R @10 mm base", "guides > 2 cm out / U-shapes ours", "mask IoU", "pose rot °",
              "hull IoU", "orient2d med °", "orient3d med °", "time ours s", "true strands scored"]
     out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
@@ -182,6 +184,8 @@ def table(rows):
         for ev in (r["ours"], r["base"]):
             s = score(ev, *THRESHOLDS[2])
             c.append("%s / %s" % (fmt(s and s["precision"]), fmt(s and s["recall"])))
+        st = r["ours"].get("strands", {})
+        c.append("%s / %s" % (st.get("guides_beyond_limit", "-"), st.get("u_shapes", "-")))
         f = stageFigures(r["ours"])
         c += [fmt(f["mask_iou"], 3), fmt(f["pose_deg"]), fmt(f["hull_iou"], 3),
               fmt(f["orient2d_deg"], 1), fmt(f["orient3d_deg"], 1), fmt(r["time_ours"], 0),
@@ -214,6 +218,8 @@ def main():
                     help="score against every k-th true strand, at most this many (0: all)")
     ap.add_argument("--notes", help="markdown file appended to the table (how it was run, findings)")
     ap.add_argument("--md", default=os.path.join(ROOT, "bench", "quality.md"))
+    ap.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE",
+                    help="parameter for the default graph's run (output in out-default-set/; with --reuse, remove it when changing --set)")
     args = ap.parse_args()
 
     env = dict(os.environ)
@@ -236,8 +242,9 @@ def main():
             copyWithoutTruth(cap, blind)
             cache = os.path.join(d, "cache")
             log("%s: default graph" % style)
-            runGraph(args, "default.yaml", blind, os.path.join(d, "out-default"), cache, env)
-            with open(os.path.join(d, "out-default.report.json")) as f:
+            ours = os.path.join(d, "out-default-set" if args.set else "out-default")
+            runGraph(args, "default.yaml", blind, ours, cache, env, args.set)
+            with open(ours + ".report.json") as f:
                 t_ours = json.load(f).get("total_seconds")
             log("%s: baseline graph" % style)
             runGraph(args, "baseline.yaml", blind, os.path.join(d, "out-baseline"), cache, env)
@@ -245,9 +252,9 @@ def main():
             truth, kept, total = decimatedTruth(os.path.join(cap, "truth"),
                                                 os.path.join(d, "truth-eval"), args.truth_strands)
             # the two scorings run side by side (each is mostly single-threaded)
-            po = startEval(args, truth, os.path.join(d, "out-default"))
+            po = startEval(args, truth, ours)
             pb = startEval(args, truth, os.path.join(d, "out-baseline"))
-            ours = finishEval(po, os.path.join(d, "out-default"))
+            ours = finishEval(po, ours)
             base = finishEval(pb, os.path.join(d, "out-baseline"))
         except Exception as e:  # a failed style is reported, the others still run
             log("%s: FAILED: %s" % (style, e))

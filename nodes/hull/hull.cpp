@@ -129,9 +129,34 @@ std::vector<uint8_t> hullOnFrame(const GridFrame& f, const std::vector<MaskView>
 
 }  // namespace
 
-HullResult computeHull(const std::vector<MaskView>& views, const HullParams& p) {
+cv::Mat fillMaskHoles(const cv::Mat& mask, size_t* filled) {
+  // Flood the not-hair region from a one-pixel frame around the image; what it does not
+  // reach is enclosed by hair.
+  cv::Mat hair = mask >= 128;
+  cv::Mat padded;
+  cv::copyMakeBorder(hair, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, cv::Scalar(0));
+  cv::floodFill(padded, cv::Point(0, 0), cv::Scalar(128), nullptr, cv::Scalar(0), cv::Scalar(0), 4);
+  const cv::Mat inner = padded(cv::Rect(1, 1, mask.cols, mask.rows));
+  cv::Mat out = mask.clone();
+  out.setTo(255, inner == 0);
+  if (filled) *filled = size_t(cv::countNonZero(inner == 0));
+  return out;
+}
+
+HullResult computeHull(const std::vector<MaskView>& in_views, const HullParams& p) {
   HullResult res;
-  if (views.empty()) throw Error("hull: no views given");
+  if (in_views.empty()) throw Error("hull: no views given");
+  std::vector<MaskView> holes_filled;
+  if (p.fill_holes) {
+    for (const auto& v : in_views) {
+      if (v.mask.empty() || v.mask.type() != CV_8UC1)
+        throw Error("hull: view " + v.camera.view + ": mask is empty or not 8-bit single channel");
+      size_t n = 0;
+      holes_filled.push_back({v.camera, fillMaskHoles(v.mask, &n)});
+      res.filled_pixels.push_back(n);
+    }
+  }
+  const std::vector<MaskView>& views = p.fill_holes ? holes_filled : in_views;
   std::vector<detail::PixelBox> boxes;
   int hair_views = 0;
   double reach = 0;  // every point any image sees lies within this of the origin, per axis

@@ -41,7 +41,15 @@ struct HullParams {
   int erode = 2;        ///< erosion iterations (6-neighbour), then
   int dilate = 2;       ///< dilation iterations
   int padding = 2;      ///< empty voxels kept around the filled ones in the final grid
+  /// Fill each mask's holes (not-hair regions that do not reach the image border) before
+  /// voting: a visual hull is built from silhouettes, and a hole in a hair silhouette is a
+  /// segmentation miss (shadowed hair) more often than a gap one can see through.
+  bool fill_holes = false;
 };
+
+/// The mask with its holes filled: not-hair pixels not 4-connected to the image border
+/// become hair (255). `filled` (optional) receives how many pixels changed.
+cv::Mat fillMaskHoles(const cv::Mat& mask, size_t* filled = nullptr);
 
 struct HullResult {
   GridFrame frame;
@@ -49,6 +57,7 @@ struct HullResult {
   std::vector<uint8_t> outer;  ///< 1 = filled with an empty 6-neighbour (or on the grid border)
   std::vector<std::string> warnings;
   int effective_min_views = 3;  ///< threshold actually used (lowered when too few views have hair)
+  std::vector<size_t> filled_pixels;  ///< per view, hole pixels filled (with fill_holes)
 };
 
 /// Full node algorithm: box estimate from the masks, first hull, tightened box, final hull.

@@ -159,3 +159,22 @@ TEST(Hull, MaskCameraSizeMismatchThrows) {
   views[1].camera.width = 100;
   EXPECT_THROW(computeHull(views, HullParams{}), Error);
 }
+
+TEST(Hull, FillMaskHolesFillsOnlyEnclosedNotHair) {
+  // A ring of hair (hole inside) and a "C" open to the image border.
+  cv::Mat m = cv::Mat::zeros(60, 100, CV_8UC1);
+  cv::circle(m, cv::Point(25, 30), 20, cv::Scalar(255), cv::FILLED);
+  cv::circle(m, cv::Point(25, 30), 8, cv::Scalar(0), cv::FILLED);  // the hole
+  cv::rectangle(m, cv::Rect(60, 10, 40, 40), cv::Scalar(255), cv::FILLED);
+  cv::rectangle(m, cv::Rect(70, 20, 30, 20), cv::Scalar(0), cv::FILLED);  // open to the right edge
+  const int hole = cv::countNonZero(m == 0) - cv::countNonZero(fillMaskHoles(m) == 0);
+  size_t filled = 0;
+  const cv::Mat f = fillMaskHoles(m, &filled);
+  EXPECT_EQ(int(filled), hole);
+  EXPECT_GT(filled, 150u);                // the disc of radius 8
+  EXPECT_EQ(f.at<uint8_t>(30, 25), 255);  // hole centre: filled
+  EXPECT_EQ(f.at<uint8_t>(30, 85), 0);    // inside the C: reaches the border, kept
+  EXPECT_EQ(f.at<uint8_t>(5, 5), 0);      // background
+  EXPECT_EQ(cv::countNonZero((f >= 128) & (m < 128)), int(filled));
+  EXPECT_EQ(cv::countNonZero((m >= 128) & (f < 128)), 0);  // hair stays hair
+}

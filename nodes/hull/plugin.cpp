@@ -4,6 +4,7 @@
 #include <hairgraph/camera.h>
 #include <hairgraph/image.h>
 #include <hairgraph/node.h>
+#include <hairgraph/spec.h>
 
 #include <filesystem>
 
@@ -22,11 +23,18 @@ const NodeSpec& spec() {
                 {"cameras", port::kCameras, "view cameras (default: nominal cameras)", true, false, ""}};
     n.outputs = {{"grid", port::kGrid, "grids hull, outer", false, false, ".vdb"}};
     n.params = {
-        {"resolution", ParamType::Int, "90", 8, 512, "cells along the longest axis of the hair's box (paper 90 x 67 x 67)", {}},
-        {"min_views", ParamType::Int, "3", 0, 64, "a voxel is in when it is hair in more than this many views (paper: more than three)", {}},
-        {"erode", ParamType::Int, "2", 0, 16, "erosion iterations (paper 2)", {}},
-        {"dilate", ParamType::Int, "2", 0, 16, "dilation iterations after the erosions (paper 2)", {}},
-        {"padding", ParamType::Int, "2", 0, 16, "empty voxels kept around the hull in the final grid", {}},
+        paramSpec("resolution", ParamType::Int, "90", 8, 512,
+                  "cells along the longest axis of the hair's box (paper 90 x 67 x 67)"),
+        paramSpec("min_views", ParamType::Int, "3", 0, 64,
+                  "a voxel is in when it is hair in more than this many views (paper: more than "
+                  "three)"),
+        paramSpec("erode", ParamType::Int, "2", 0, 16, "erosion iterations (paper 2)"),
+        paramSpec("dilate", ParamType::Int, "2", 0, 16,
+                  "dilation iterations after the erosions (paper 2)"),
+        paramSpec("padding", ParamType::Int, "2", 0, 16,
+                  "empty voxels kept around the hull in the final grid"),
+        boolParam("fill_holes", "false",
+                  "fill each mask's holes (not-hair regions enclosed by hair) before voting"),
     };
     return n;
   }();
@@ -41,6 +49,7 @@ void run(NodeContext& ctx) {
   p.erode = int(prm.getInt("erode"));
   p.dilate = int(prm.getInt("dilate"));
   p.padding = int(prm.getInt("padding"));
+  p.fill_holes = prm.getBool("fill_holes");
 
   CameraSet cams;
   const bool have_cams = ctx.hasInput("cameras");
@@ -60,6 +69,12 @@ void run(NodeContext& ctx) {
   ctx.progress(0.1, "voting");
   HullResult h = computeHull(views, p);
   for (const auto& w : h.warnings) ctx.warn(w);
+  if (p.fill_holes) {
+    std::string msg = "mask holes filled (pixels per view):";
+    for (size_t i = 0; i < views.size() && i < h.filled_pixels.size(); ++i)
+      msg += " " + views[i].camera.view + " " + std::to_string(h.filled_pixels[i]);
+    ctx.progress(0.5, msg);
+  }
   writeGrids(ctx.output("grid"), toGridSet(h));
 
   const std::string dir = ctx.pictureDir();

@@ -78,12 +78,15 @@ void run(NodeContext& ctx) {
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   writeStrands(ctx.output("strands"), strands);
 
-  char msg[256];
-  std::snprintf(msg, sizeof msg,
-                "%zu strands, %zu points, mean length %.1f voxels, %zu stopped by score, %zu by "
-                "max_length, %zu fallback, %zu roots outside the hull, %.1f ms",
-                st.strands, st.points, st.mean_length / field.frame().voxel, st.stopped_by_score,
-                st.stopped_by_length, st.fallback, st.roots_outside_hull, ms);
+  char msg[400];
+  std::snprintf(
+      msg, sizeof msg,
+      "%zu strands, %zu points, mean length %.1f voxels, %zu stopped by score (%zu left "
+      "the hull, %zu re-entered the head, %zu turned sharply, %zu lost the field), %zu by "
+      "max_length, %zu fallback, %zu roots outside the hull, %.1f ms",
+      st.strands, st.points, st.mean_length / field.frame().voxel, st.stopped_by_score,
+      st.ended_outside_hull, st.ended_in_head, st.ended_by_turn, st.ended_without_field,
+      st.stopped_by_length, st.fallback, st.roots_outside_hull, ms);
   ctx.progress(0.9, msg);
   if (st.fallback > 0)
     ctx.warn(std::to_string(st.fallback) + " of " + std::to_string(st.strands) +

@@ -101,7 +101,7 @@ Eigen::Vector3d bentNormal(const Eigen::Vector3d& n_in, double bend_deg) {
 
 TraceStop traceStrand(const OrientationField& field, const Eigen::Vector3d& p0,
                       const Eigen::Vector3d& n, const TraceParams& params,
-                      std::vector<Eigen::Vector3f>& out) {
+                      std::vector<Eigen::Vector3f>& out, UncertainCause* cause) {
   const double voxel = field.frame().voxel;
   const double delta = params.step * voxel;
   const double cos_max = std::cos(params.theta_max_deg * M_PI / 180.0);
@@ -120,13 +120,16 @@ TraceStop traceStrand(const OrientationField& field, const Eigen::Vector3d& p0,
   bool any_certain = false;
   bool left_head = !field.insideHead(p0);
   TraceStop why = TraceStop::MaxLength;
+  UncertainCause streak = UncertainCause::None;  // what began the current uncertain run
   for (size_t i = 0; i < max_steps; ++i) {
     // Rule 1 (and the optional head test): outside => uncertain, whatever rule 4 says.
-    bool outside = !field.insideHull(p);
+    UncertainCause now = UncertainCause::None;
+    if (!field.insideHull(p)) now = UncertainCause::OutsideHull;
     if (params.head_is_outside) {
       const bool in_head = field.insideHead(p);
       if (!in_head) left_head = true;
-      else if (left_head) outside = true;
+      else if (left_head && now == UncertainCause::None)
+        now = UncertainCause::Head;
     }
     Eigen::Vector3d dp;
     bool certain = false;
@@ -137,16 +140,21 @@ TraceStop traceStrand(const OrientationField& field, const Eigen::Vector3d& p0,
         c = -c;
       }
       certain = c >= cos_max;  // rules 3 and 4: arccos(c) <= theta_max
+      if (!certain && now == UncertainCause::None) now = UncertainCause::SharpTurn;
+    } else if (now == UncertainCause::None) {
+      now = UncertainCause::NoField;
     }
-    if (outside) certain = false;
+    if (now != UncertainCause::None) certain = false;
     // Rules 5 and 6.
     Eigen::Vector3d dir;
     if (certain) {
       score = max_score;
       dir = dp;
       any_certain = true;
+      streak = UncertainCause::None;
     } else {
       dir = d_prev;
+      if (streak == UncertainCause::None) streak = now;
     }
     p += delta * dir;
     out.push_back(p.cast<float>());
@@ -157,6 +165,7 @@ TraceStop traceStrand(const OrientationField& field, const Eigen::Vector3d& p0,
       break;
     }
   }
+  if (cause) *cause = why == TraceStop::Score ? streak : UncertainCause::None;
   if (!any_certain) {
     // No valid step: a short guide along the bent normal, so that the vertex has a strand.
     out.resize(1);
@@ -210,10 +219,11 @@ Strands traceStrands(const OrientationField& field, const std::vector<Eigen::Vec
   const size_t n = roots.size();
   std::vector<std::vector<Eigen::Vector3f>> lines(n);
   std::vector<TraceStop> why(n);
+  std::vector<UncertainCause> cause(n, UncertainCause::None);
   const double alpha = params.smooth_alpha * field.frame().voxel;
   tbb::parallel_for(tbb::blocked_range<size_t>(0, n), [&](const tbb::blocked_range<size_t>& r) {
     for (size_t i = r.begin(); i != r.end(); ++i) {
-      why[i] = traceStrand(field, roots[i], normals[i], params, lines[i]);
+      why[i] = traceStrand(field, roots[i], normals[i], params, lines[i], &cause[i]);
       smoothStrand(lines[i], params.smooth_iterations, alpha);
     }
   });
@@ -232,6 +242,12 @@ Strands traceStrands(const OrientationField& field, const std::vector<Eigen::Vec
       if (why[i] == TraceStop::Score) ++stats->stopped_by_score;
       if (why[i] == TraceStop::MaxLength) ++stats->stopped_by_length;
       if (why[i] == TraceStop::Fallback) ++stats->fallback;
+      if (why[i] == TraceStop::Score) {
+        stats->ended_outside_hull += cause[i] == UncertainCause::OutsideHull;
+        stats->ended_in_head += cause[i] == UncertainCause::Head;
+        stats->ended_by_turn += cause[i] == UncertainCause::SharpTurn;
+        stats->ended_without_field += cause[i] == UncertainCause::NoField;
+      }
       if (!field.insideHull(roots[i])) ++stats->roots_outside_hull;
       double len = 0;
       for (size_t k = 1; k < lines[i].size(); ++k) len += (lines[i][k] - lines[i][k - 1]).norm();

@@ -26,6 +26,10 @@ struct TraceParams {
 
 /// Why a strand stopped (for statistics).
 enum class TraceStop { Score, MaxLength, Fallback };
+/// What made the first step of a strand's last run of uncertain steps uncertain (for
+/// strands stopped by the score): rule 1 (outside the hull or the grid), re-entering the
+/// head, rules 3/4 (a turn sharper than theta_max), or no orientation at the point.
+enum class UncertainCause { None, OutsideHull, Head, SharpTurn, NoField };
 
 struct TraceStats {
   size_t strands = 0;
@@ -34,6 +38,8 @@ struct TraceStats {
   size_t stopped_by_length = 0;
   size_t fallback = 0;          ///< roots that got the 2-point bent-normal strand
   size_t roots_outside_hull = 0;
+  /// Strands stopped by the score, by what started their final uncertain run.
+  size_t ended_outside_hull = 0, ended_in_head = 0, ended_by_turn = 0, ended_without_field = 0;
   double mean_length = 0;       ///< world units
   double max_length = 0;
 };
@@ -67,10 +73,11 @@ class OrientationField {
 Eigen::Vector3d bentNormal(const Eigen::Vector3d& n, double bend_deg);
 
 /// Tracks one strand from root p0 with root normal n by rules 1-7; `out` receives the raw
-/// (unsmoothed) polyline, root first, always at least 2 points. Returns why it stopped.
+/// (unsmoothed) polyline, root first, always at least 2 points. Returns why it stopped;
+/// `cause` (optional) receives what began the final run of uncertain steps.
 TraceStop traceStrand(const OrientationField& field, const Eigen::Vector3d& p0,
                       const Eigen::Vector3d& n, const TraceParams& params,
-                      std::vector<Eigen::Vector3f>& out);
+                      std::vector<Eigen::Vector3f>& out, UncertainCause* cause = nullptr);
 
 /// Iben et al. 2013 second-order filter on edge vectors, run forward and backward (zero
 /// phase) `iterations` times, positions rebuilt from the fixed root. alpha and the mean edge

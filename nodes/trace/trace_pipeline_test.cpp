@@ -3,8 +3,9 @@
 // compared with the true strands in the template frame (the measures: precision at
 // 10 mm / 45 deg, guides leaving the true hair by more than 2 cm). Skipped without samples.
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-#include "hairgraph/paths.h"
 #include "diffuse.h"
+#include "eval.h"
+#include "hairgraph/paths.h"
 #include "hull.h"
 #include "orient3d.h"
 #include "trace.h"
@@ -165,7 +166,7 @@ TEST(TracePipeline, SyntheticBobThroughTheVolumeChain) {
 
     // Compare in the template frame (cm).
     const TrueHair hair(truth_template);
-    size_t pts = 0, matched = 0, leaving = 0;
+    size_t pts = 0, matched = 0, leaving = 0, u_shapes = 0;
     double len_sum = 0;
     float worst = 0;
     for (size_t s = 0; s < trimmed.count(); ++s) {
@@ -184,6 +185,7 @@ TEST(TracePipeline, SyntheticBobThroughTheVolumeChain) {
         strand_worst = std::max(strand_worst, nearest);
       }
       leaving += strand_worst > 2.f ? 1 : 0;
+      u_shapes += eval::isUShape(p.data(), p.size(), 2.0) ? 1 : 0;  // hairgraph-eval's measure
       worst = std::max(worst, strand_worst);
     }
     const double precision = pts ? double(matched) / double(pts) : 0;
@@ -196,6 +198,8 @@ TEST(TracePipeline, SyntheticBobThroughTheVolumeChain) {
         st.stopped_by_length, len_sum / double(trimmed.count()), ts.trimmed, precision, pts,
         leaving, worst);
     std::printf("pictures: %strace_pipeline_bob_mv%d_front.png, _side.png\n", testing::TempDir().c_str(), min_views);
+    std::printf("U-shapes left after trim (fall and rise by > 2 cm): %zu\n", u_shapes);
+    EXPECT_EQ(u_shapes, 0u);
     if (min_views == 5) {
       EXPECT_GT(precision, 0.8);
       EXPECT_LE(leaving, 10u);

@@ -45,10 +45,11 @@ TraceParams rawParams() {
 }
 
 std::vector<Vector3f> trace(const GridSet& g, const Vector3d& p0, const Vector3d& n,
-                            const TraceParams& p, TraceStop* why = nullptr) {
+                            const TraceParams& p, TraceStop* why = nullptr,
+                            UncertainCause* cause = nullptr) {
   OrientationField field(g);
   std::vector<Vector3f> out;
-  TraceStop w = traceStrand(field, p0, n, p, out);
+  TraceStop w = traceStrand(field, p0, n, p, out, cause);
   if (why) *why = w;
   return out;
 }
@@ -180,7 +181,11 @@ TEST(Trace, LeavingTheHullStopsAfterMaxScoreOutsidePoints) {
     TraceParams p = rawParams();
     p.max_score = max_score;
     OrientationField f(g);
-    auto s = trace(g, {10, 18, 10}, {0, 0, 1}, p);
+    TraceStop why;
+    UncertainCause cause;
+    auto s = trace(g, {10, 18, 10}, {0, 0, 1}, p, &why, &cause);
+    EXPECT_EQ(why, TraceStop::Score);
+    EXPECT_EQ(cause, UncertainCause::OutsideHull);
     int outside = 0;
     for (const auto& q : s) outside += f.insideHull(q.cast<double>()) ? 0 : 1;
     // The last certain step lands outside; then max_score - 1 uncertain steps until the
@@ -197,7 +202,9 @@ TEST(Trace, SharpTurnStops) {
   GridSet g = makeGrid(n, h, [](const Vector3d& c) {
     return c.y() > 10.0 ? Vector3d(0, -1, 0) : Vector3d(1, 0, 0);
   });
-  auto s = trace(g, {5, 18, 10}, {0, 0, 1}, rawParams());
+  UncertainCause cause;
+  auto s = trace(g, {5, 18, 10}, {0, 0, 1}, rawParams(), nullptr, &cause);
+  EXPECT_EQ(cause, UncertainCause::SharpTurn);
   for (const auto& q : s) EXPECT_LT(q.x() - 5.0, 4 * h);
   EXPECT_GT(s.back().y(), 10.0 - 6 * h);
 }

@@ -852,15 +852,18 @@ Report evaluate(const Options& opt) {
       const std::vector<double> ex = strandExcursions(guides, dist, opt.spacing_cm);
       sr.excursion = stats(ex);
       sr.excursion_limit_cm = opt.excursion_limit_cm;
-      for (double e : ex) sr.guides_beyond += e > opt.excursion_limit_cm;
+      for (size_t i = 0; i < ex.size(); ++i)
+        if (ex[i] > opt.excursion_limit_cm) sr.beyond.push_back(i);
+      sr.guides_beyond = sr.beyond.size();
     }
     sr.u_depth_cm = opt.u_depth_cm;
     sr.vertices_min = guides.count() ? guides.size(0) : 0;
     for (size_t i = 0; i < guides.count(); ++i) {
-      sr.u_shapes += isUShape(guides.strand(i), guides.size(i), opt.u_depth_cm);
+      if (isUShape(guides.strand(i), guides.size(i), opt.u_depth_cm)) sr.u_guides.push_back(i);
       sr.vertices_min = std::min(sr.vertices_min, guides.size(i));
       sr.vertices_max = std::max(sr.vertices_max, guides.size(i));
     }
+    sr.u_shapes = sr.u_guides.size();
     if (growth && growth->n_vertices() == guides.count()) {
       sr.root_offset_max_cm = 0;
       for (size_t i = 0; i < guides.count(); ++i) {
@@ -907,6 +910,11 @@ std::string quote(const std::string& s) {
   return o + "\"";
 }
 
+std::string list(const std::vector<size_t>& v) {
+  std::string o = "[";
+  for (size_t i = 0; i < v.size(); ++i) o += (i ? ", " : "") + std::to_string(v[i]);
+  return o + "]";
+}
 std::string json(const AngleStats& a) {
   return "{\"count\": " + std::to_string(a.count) + ", \"coverage\": " + num(a.coverage) +
          ", \"median_deg\": " + num(a.median_deg) + ", \"p90_deg\": " + num(a.p90_deg) +
@@ -965,7 +973,8 @@ std::string toJson(const Report& r) {
       << ", \"excursion_cm\": " << json(s.excursion)
       << ", \"excursion_limit_cm\": " << num(s.excursion_limit_cm)
       << ", \"guides_beyond_limit\": " << s.guides_beyond
-      << ", \"u_depth_cm\": " << num(s.u_depth_cm) << ", \"u_shapes\": " << s.u_shapes
+      << ", \"beyond_limit\": " << list(s.beyond) << ", \"u_depth_cm\": " << num(s.u_depth_cm)
+      << ", \"u_shapes\": " << s.u_shapes << ", \"u_shaped\": " << list(s.u_guides)
       << ", \"vertices_min\": " << s.vertices_min << ", \"vertices_max\": " << s.vertices_max
       << ", \"root_offset_max_cm\": "
       << (s.root_offset_max_cm < 0 ? std::string("null") : num(s.root_offset_max_cm)) << "}";

@@ -173,6 +173,8 @@ struct StrandReport {
   /// Per guide, its largest distance to the true hair volume (cm; 0 when it stays in).
   DistanceStats excursion;
   size_t guides_beyond = 0;  ///< guides whose excursion exceeds excursion_limit_cm
+  std::vector<size_t> beyond;    ///< their indices
+  std::vector<size_t> u_guides;  ///< indices of the U-shaped guides
   double excursion_limit_cm = 2;
   size_t u_shapes = 0;  ///< guides that fall and rise again by more than u_depth_cm
   double u_depth_cm = 2;
