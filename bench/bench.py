@@ -7,7 +7,11 @@ Runs, on one capture (default: samples/bob), with a fresh cache:
   3. a rerun after changing one view's strokes (a few pixels of a stroke moved),
 and prints per-node times next to the paper's figures, the three totals, and peak memory.
 
-  python3 bench/bench.py [--capture samples/bob] [--jobs 2] [--json bench/result.json]
+  python3 bench/bench.py [--capture samples/bob] [--jobs 2] [--repeat 3] [--json bench/result.json]
+
+Wall times on a shared machine swing with the other jobs' load; every run also reports its
+CPU seconds (user + sys, from /usr/bin/time), which move much less. With --repeat N the whole
+sequence runs N times on fresh caches and the fastest of each figure is kept.
 """
 import argparse
 import json
@@ -42,8 +46,10 @@ def run(graph, capture, out, cache, jobs, report, extra=()):
         raise SystemExit(f"bench: run failed ({p.returncode}): {' '.join(cmd)}")
     m = re.search(r"Maximum resident set size \(kbytes\): (\d+)", p.stderr)
     peak_mb = int(m.group(1)) / 1024 if m else float("nan")
+    cpu = sum(float(x) for x in re.findall(r"(?:User|System) time \(seconds\): ([0-9.]+)", p.stderr))
     with open(report) as f:
         rep = json.load(f)
+    rep["cpu_seconds"] = cpu
     return wall, peak_mb, rep
 
 
@@ -60,9 +66,25 @@ def main():
     ap.add_argument("--graph", default=os.path.join(ROOT, "graphs", "default.yaml"))
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--view", default="045", help="view whose strokes are changed")
+    ap.add_argument("--repeat", type=int, default=1, help="run the sequence N times, keep the fastest")
     ap.add_argument("--json", help="write the figures here")
     args = ap.parse_args()
 
+    best = None
+    for _ in range(max(1, args.repeat)):
+        r = once(args)
+        if best is None:
+            best = r
+            continue
+        for k in ("cold", "noop", "one", "cold_cpu", "noop_cpu", "one_cpu"):
+            best[k] = min(best[k], r[k])
+        best["peak"] = max(best["peak"], r["peak"])
+        for t, secs in r["by_type"].items():
+            best["by_type"][t] = [min(a, b) for a, b in zip(best["by_type"][t], secs)]
+    report(best, args)
+
+
+def once(args):
     work = tempfile.mkdtemp(prefix="hairgraph-bench-")
     try:
         capture = os.path.join(work, "capture")
@@ -77,30 +99,40 @@ def main():
             raise SystemExit(f"bench: {strokes} does not exist")
         nudge_strokes(strokes)
         one, one_mem, one_rep = run(args.graph, capture, out, cache, args.jobs, rep)
-
-        by_type = {}
-        for n in cold_rep["nodes"]:
-            by_type.setdefault(n["type"], []).append(n["seconds"])
-        print(f"{'node':<12} {'instances':>9} {'ours (s)':>18} {'paper (s)':>20}")
-        for t, secs in by_type.items():
-            ours = f"{min(secs):.3f}-{max(secs):.3f}" if len(secs) > 1 else f"{secs[0]:.3f}"
-            paper = PAPER.get(t, "")
-            if t in ("orient3d", "diffuse"):
-                paper = PAPER["orient3d+diffuse"] + " (both)"
-            print(f"{t:<12} {len(secs):>9} {ours:>18} {paper:>20}")
-        reran = [n["id"] for n in one_rep["nodes"] if n["status"] == "ran"]
-        print()
-        print(f"cold full run      {cold:7.2f} s   (report total {cold_rep['total_seconds']:.2f} s, peak RSS {cold_mem:.0f} MB)")
-        print(f"no-op rerun        {noop:7.2f} s   ({sum(n['status'] == 'cached' for n in noop_rep['nodes'])}/{len(noop_rep['nodes'])} cached)")
-        print(f"one-view rerun     {one:7.2f} s   ({100 * one / cold:.0f} % of cold; ran: {', '.join(reran)})")
-        print(f"paper: about 30 s after the last segmentation, laptop with a GPU")
-        if args.json:
-            with open(args.json, "w") as f:
-                json.dump({"cold_seconds": cold, "noop_seconds": noop, "one_view_seconds": one,
-                           "peak_rss_mb": max(cold_mem, noop_mem, one_mem), "per_type": by_type,
-                           "one_view_ran": reran}, f, indent=2)
     finally:
         shutil.rmtree(work, ignore_errors=True)
+    by_type = {}
+    for n in cold_rep["nodes"]:
+        by_type.setdefault(n["type"], []).append(n["seconds"])
+    return {"cold": cold, "noop": noop, "one": one, "cold_cpu": cold_rep["cpu_seconds"],
+            "noop_cpu": noop_rep["cpu_seconds"], "one_cpu": one_rep["cpu_seconds"],
+            "cold_total": cold_rep["total_seconds"], "peak": max(cold_mem, noop_mem, one_mem),
+            "by_type": by_type,
+            "noop_cached": sum(n["status"] == "cached" for n in noop_rep["nodes"]),
+            "noop_nodes": len(noop_rep["nodes"]),
+            "one_ran": [n["id"] for n in one_rep["nodes"] if n["status"] == "ran"]}
+
+
+def report(r, args):
+    print(f"{'node':<12} {'instances':>9} {'ours (s)':>18} {'paper (s)':>20}")
+    for t, secs in r["by_type"].items():
+        ours = f"{min(secs):.3f}-{max(secs):.3f}" if len(secs) > 1 else f"{secs[0]:.3f}"
+        paper = PAPER.get(t, "")
+        if t in ("orient3d", "diffuse"):
+            paper = PAPER["orient3d+diffuse"] + " (both)"
+        print(f"{t:<12} {len(secs):>9} {ours:>18} {paper:>20}")
+    print()
+    print(f"cold full run      {r['cold']:7.2f} s   CPU {r['cold_cpu']:6.2f} s   (report total {r['cold_total']:.2f} s, peak RSS {r['peak']:.0f} MB)")
+    print(f"no-op rerun        {r['noop']:7.2f} s   CPU {r['noop_cpu']:6.2f} s   ({r['noop_cached']}/{r['noop_nodes']} cached)")
+    print(f"one-view rerun     {r['one']:7.2f} s   CPU {r['one_cpu']:6.2f} s   ({100 * r['one'] / r['cold']:.0f} % of cold wall, "
+          f"{100 * r['one_cpu'] / r['cold_cpu']:.0f} % of cold CPU; ran: {', '.join(r['one_ran'])})")
+    print(f"paper: about 30 s after the last segmentation, laptop with a GPU")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"cold_seconds": r["cold"], "noop_seconds": r["noop"], "one_view_seconds": r["one"],
+                       "cold_cpu_seconds": r["cold_cpu"], "noop_cpu_seconds": r["noop_cpu"],
+                       "one_view_cpu_seconds": r["one_cpu"], "peak_rss_mb": r["peak"],
+                       "per_type": r["by_type"], "one_view_ran": r["one_ran"]}, f, indent=2)
 
 
 if __name__ == "__main__":

@@ -74,25 +74,75 @@ std::string checksum(const GridSet& g) {
   XXH3_64bits_reset(st);
   const int dims[3] = {g.frame.nx, g.frame.ny, g.frame.nz};
   XXH3_64bits_update(st, dims, sizeof dims);
+  // The normalised values go through one buffer per grid: the digest of a streamed hash
+  // does not depend on how its input is split, so this equals the per-value updates that
+  // earlier files were checked with, at a fraction of the calls.
+  std::vector<float> norm;
   for (const auto& [name, vals] : g.scalars) {
     XXH3_64bits_update(st, name.data(), name.size() + 1);
-    for (float v : vals) {
-      const float w = v == 0.f ? 0.f : v;
-      XXH3_64bits_update(st, &w, sizeof w);
-    }
+    norm.resize(vals.size());
+    for (size_t i = 0; i < vals.size(); ++i) norm[i] = vals[i] == 0.f ? 0.f : vals[i];
+    XXH3_64bits_update(st, norm.data(), norm.size() * sizeof(float));
   }
   for (const auto& [name, vals] : g.vectors) {
     XXH3_64bits_update(st, name.data(), name.size() + 1);
-    for (const auto& v : vals) {
-      const Eigen::Vector3f w = v.isZero(0) ? Eigen::Vector3f::Zero() : v;
-      XXH3_64bits_update(st, w.data(), 3 * sizeof(float));
+    norm.resize(3 * vals.size());
+    for (size_t i = 0; i < vals.size(); ++i) {
+      const Eigen::Vector3f w = vals[i].isZero(0) ? Eigen::Vector3f::Zero() : vals[i];
+      norm[3 * i] = w.x();
+      norm[3 * i + 1] = w.y();
+      norm[3 * i + 2] = w.z();
     }
+    XXH3_64bits_update(st, norm.data(), norm.size() * sizeof(float));
   }
   const uint64_t h = XXH3_64bits_digest(st);
   XXH3_freeState(st);
   char buf[17];
   std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
   return buf;
+}
+
+// Finishes a file OpenVDB wrote with file_bytes 0: fills in its size, and replaces the
+// random UUID of its header with one made from the content, so that the same grids give
+// the same bytes (the cache's early cutoff compares output hashes). Layout relied on:
+// file metadata is name (uint32 length + bytes), type name (likewise), value size (uint32),
+// value (native byte order), and the record occurs once; the header's UUID is 36 ASCII
+// characters at byte 21 (magic 8, file version 4, library version 4 + 4, offsets flag 1).
+void finishVdbFile(const std::string& path) {
+  std::string text = readFile(path);
+  auto lenPrefixed = [](const std::string& v) {
+    const uint32_t n = uint32_t(v.size());
+    return std::string(reinterpret_cast<const char*>(&n), sizeof n) + v;
+  };
+  const uint32_t eight = sizeof(int64_t);
+  const int64_t zero = 0, bytes = int64_t(text.size());
+  const std::string record = lenPrefixed("hairgraph:file_bytes") + lenPrefixed("int64") +
+                             std::string(reinterpret_cast<const char*>(&eight), sizeof eight) +
+                             std::string(reinterpret_cast<const char*>(&zero), sizeof zero);
+  const size_t at = text.find(record);
+  if (at == std::string::npos || text.find(record, at + 1) != std::string::npos)
+    throw Error(path + ": cannot find the file-size record OpenVDB wrote");
+  const size_t value_at = at + record.size() - sizeof zero;
+  text.replace(value_at, sizeof bytes, reinterpret_cast<const char*>(&bytes), sizeof bytes);
+  constexpr size_t kUuidAt = 21, kUuidLen = 36;
+  if (text.size() < kUuidAt + kUuidLen || text[kUuidAt + 8] != '-' || text[kUuidAt + 13] != '-' ||
+      text[kUuidAt + 18] != '-' || text[kUuidAt + 23] != '-')
+    throw Error(path + ": unexpected OpenVDB header (no UUID at byte 21)");
+  text.replace(kUuidAt, kUuidLen, kUuidLen, '0');
+  const XXH128_hash_t h = XXH3_128bits(text.data(), text.size());
+  char hex[33];
+  std::snprintf(hex, sizeof hex, "%016llx%016llx", static_cast<unsigned long long>(h.high64),
+                static_cast<unsigned long long>(h.low64));
+  const std::string x(hex);
+  const std::string uuid = x.substr(0, 8) + "-" + x.substr(8, 4) + "-" + x.substr(12, 4) + "-" +
+                           x.substr(16, 4) + "-" + x.substr(20, 12);
+  std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
+  f.seekp(std::streamoff(kUuidAt));
+  f.write(uuid.data(), std::streamsize(uuid.size()));
+  f.seekp(std::streamoff(value_at));
+  f.write(reinterpret_cast<const char*>(&bytes), sizeof bytes);
+  f.close();
+  if (!f) throw Error(path + ": cannot finish the grid file");
 }
 
 }  // namespace
@@ -168,10 +218,12 @@ GridSet readGrids(const std::string& path) {
     if (set.scalars.count(name) || set.vectors.count(name))
       throw Error(path + ": two grids named '" + name + "'");
     if (auto fg = openvdb::GridBase::grid<openvdb::FloatGrid>(g)) {
-      fillDense(*fg, f, off, set.scalars[name], [](float v) { return v; }, path);
+      fillDense(
+          *fg, f, off, set.scalars[name], [](float v) { return v; }, path);
     } else if (auto vg = openvdb::GridBase::grid<openvdb::Vec3fGrid>(g)) {
-      fillDense(*vg, f, off, set.vectors[name],
-                [](const openvdb::Vec3f& v) { return Eigen::Vector3f(v.x(), v.y(), v.z()); }, path);
+      fillDense(
+          *vg, f, off, set.vectors[name],
+          [](const openvdb::Vec3f& v) { return Eigen::Vector3f(v.x(), v.y(), v.z()); }, path);
     }  // other grid types are not ours: ignored
   }
   if (meta) {
@@ -219,7 +271,8 @@ void writeGrids(const std::string& path, const GridSet& grids) {
       for (int j = 0; j < f.ny; ++j)
         for (int i = 0; i < f.nx; ++i) {
           const Eigen::Vector3f& v = vals[f.index(i, j, k)];
-          if (!v.isZero(0)) acc.setValue(openvdb::Coord(i, j, k), openvdb::Vec3f(v.x(), v.y(), v.z()));
+          if (!v.isZero(0))
+            acc.setValue(openvdb::Coord(i, j, k), openvdb::Vec3f(v.x(), v.y(), v.z()));
         }
     putDims(*g, f);
     out.push_back(g);
@@ -227,25 +280,20 @@ void writeGrids(const std::string& path, const GridSet& grids) {
   if (out.empty()) throw Error(path + ": grid set holds no grids");
   openvdb::MetaMap meta;
   putDims(meta, f);
-  GridSet kept;  // only the float and vector grids actually written
-  kept.frame = f;
-  kept.scalars = grids.scalars;
-  kept.vectors = grids.vectors;
-  meta.insertMeta("hairgraph:checksum", openvdb::StringMetadata(checksum(kept)));
+  meta.insertMeta("hairgraph:checksum", openvdb::StringMetadata(checksum(grids)));
   writeAtomic(path, [&](const std::string& tmp) {
-    // The file records its own size (Int64 metadata has a fixed width, so writing it a
-    // second time with the measured size does not change the size): OpenVDB may read a
-    // truncated tail without noticing, the reader checks this instead.
-    auto writeOnce = [&](int64_t bytes) {
-      meta.insertMeta("hairgraph:file_bytes", openvdb::Int64Metadata(bytes));
-      openvdb::io::File file(tmp);
-      file.write(out, meta);
-      file.close();
-      return int64_t(std::filesystem::file_size(tmp));
-    };
+    // The file records its own size: OpenVDB may read a truncated tail without noticing,
+    // the reader checks this instead. The size is known only once the file is written, so
+    // it is written with 0 and patched in place (Int64 metadata has a fixed width) rather
+    // than serialising every grid a second time.
     try {
-      const int64_t n = writeOnce(0);
-      if (writeOnce(n) != n) throw Error(path + ": OpenVDB file size changed between passes");
+      meta.insertMeta("hairgraph:file_bytes", openvdb::Int64Metadata(0));
+      {
+        openvdb::io::File file(tmp);
+        file.write(out, meta);
+        file.close();
+      }
+      finishVdbFile(tmp);
     } catch (const Error&) {
       throw;
     } catch (const std::exception& e) {

@@ -48,6 +48,25 @@ TEST(Grid, RoundTrip) {
   EXPECT_THROW(r.vector("hull"), Error);
 }
 
+TEST(Grid, SameGridsGiveSameBytes) {
+  // The cache's early cutoff compares output hashes: OpenVDB's random header UUID must not
+  // make two writes of one grid set differ. Another set must still give another file.
+  detail::TempDir d;
+  GridSet g = sample();
+  writeGrids(d.file("a.vdb"), g);
+  writeGrids(d.file("b.vdb"), g);
+  EXPECT_EQ(readFile(d.file("a.vdb")), readFile(d.file("b.vdb")));
+  g.scalars["confidence"][g.frame.index(2, 2, 2)] = 0.75f;
+  writeGrids(d.file("c.vdb"), g);
+  EXPECT_NE(readFile(d.file("a.vdb")), readFile(d.file("c.vdb")));
+  EXPECT_EQ(readGrids(d.file("c.vdb")).scalar("confidence")[g.frame.index(2, 2, 2)], 0.75f);
+  // OpenVDB itself still opens the file (the UUID keeps its 8-4-4-4-12 form).
+  openvdb::io::File f(d.file("a.vdb"));
+  f.open();
+  EXPECT_EQ(f.getUniqueTag().size(), 36u);
+  f.close();
+}
+
 TEST(Grid, WorldPositionOfVoxelCentre) {
   // A foreign reader (OpenVDB itself) puts voxel (i,j,k)'s value at frame.center(i,j,k).
   detail::TempDir d;

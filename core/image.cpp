@@ -34,8 +34,10 @@ std::string lowerExt(const std::string& path) {
 
 // Converts n interleaved channels to OpenCV's order: RGB -> BGR, RGBA -> BGRA.
 void toBgr(cv::Mat& m) {
-  if (m.channels() == 3) cv::cvtColor(m, m, cv::COLOR_RGB2BGR);
-  else if (m.channels() == 4) cv::cvtColor(m, m, cv::COLOR_RGBA2BGRA);
+  if (m.channels() == 3)
+    cv::cvtColor(m, m, cv::COLOR_RGB2BGR);
+  else if (m.channels() == 4)
+    cv::cvtColor(m, m, cv::COLOR_RGBA2BGRA);
 }
 
 }  // namespace
@@ -80,12 +82,14 @@ cv::Mat readImageBgr(const std::string& path) {
     m.convertTo(t, CV_8U, 255.0);
     m = t;
   }
-  if (m.channels() == 1) cv::cvtColor(m, m, cv::COLOR_GRAY2BGR);
+  if (m.channels() == 1)
+    cv::cvtColor(m, m, cv::COLOR_GRAY2BGR);
   else if (m.channels() == 2) {
     cv::Mat c0;
     cv::extractChannel(m, c0, 0);
     cv::cvtColor(c0, m, cv::COLOR_GRAY2BGR);
-  } else if (m.channels() == 4) cv::cvtColor(m, m, cv::COLOR_BGRA2BGR);
+  } else if (m.channels() == 4)
+    cv::cvtColor(m, m, cv::COLOR_BGRA2BGR);
   return m;
 }
 
@@ -120,15 +124,20 @@ void writeImage(const std::string& path, const cv::Mat& img) {
   cv::Mat m = img;
   if (m.depth() != CV_8U && m.depth() != CV_32F) {
     cv::Mat t;
-    if (m.depth() == CV_64F || m.depth() == CV_16F) m.convertTo(t, CV_32F);
-    else m.convertTo(t, CV_8U);
+    if (m.depth() == CV_64F || m.depth() == CV_16F)
+      m.convertTo(t, CV_32F);
+    else
+      m.convertTo(t, CV_8U);
     m = t;
   }
   // Never convert in place: m may share the caller's pixels.
   cv::Mat rgb;
-  if (m.channels() == 3) cv::cvtColor(m, rgb, cv::COLOR_BGR2RGB);
-  else if (m.channels() == 4) cv::cvtColor(m, rgb, cv::COLOR_BGRA2RGBA);
-  else rgb = m.isContinuous() ? m : m.clone();
+  if (m.channels() == 3)
+    cv::cvtColor(m, rgb, cv::COLOR_BGR2RGB);
+  else if (m.channels() == 4)
+    cv::cvtColor(m, rgb, cv::COLOR_BGRA2RGBA);
+  else
+    rgb = m.isContinuous() ? m : m.clone();
   m = rgb;
   const OIIO::TypeDesc mtype = m.depth() == CV_8U ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT;
   OIIO::TypeDesc ftype = mtype;
@@ -139,6 +148,13 @@ void writeImage(const std::string& path, const cv::Mat& img) {
     if (!out) throw Error(path + ": no image writer for '." + ext + "': " + OIIO::geterror());
     OIIO::ImageSpec spec(m.cols, m.rows, m.channels(), ftype);
     if (ext == "jpg" || ext == "jpeg") spec.attribute("Compression", "jpeg:95");
+    if (ext == "png") {
+      // zlib level 1 with the SUB row filter encodes a 540 x 720 photo-like picture about
+      // 3x faster than OIIO's default (level 6, adaptive filters) for ~35 % more bytes;
+      // the pixels are the same, and every run writes a dozen of these.
+      spec.attribute("png:compressionLevel", 1);
+      spec.attribute("png:filter", 0x10);  // PNG_FILTER_SUB
+    }
     if (ext == "exr") spec.attribute("compression", "zip");
     if (!out->open(tmp, spec)) throw Error(path + ": cannot open for writing: " + out->geterror());
     if (!out->write_image(mtype, m.data)) throw Error(path + ": write failed: " + out->geterror());

@@ -4,6 +4,7 @@
 #include <hairgraph/camera.h>
 #include <hairgraph/image.h>
 #include <hairgraph/node.h>
+#include <hairgraph/views.h>
 
 #include <filesystem>
 
@@ -18,15 +19,40 @@ const NodeSpec& spec() {
         "centre projects onto hair in more than min_views views (count > min_views; pixels outside "
         "a view's image are not hair), followed by erode erosions and dilate dilations (OpenVDB, "
         "face neighbours). Writes grids 'hull' and 'outer' (filled with an empty 6-neighbour).";
-    n.inputs = {{"masks", port::kMask, "hair mask of every view", false, true, ""},
-                {"cameras", port::kCameras, "view cameras (default: nominal cameras)", true, false, ""}};
+    n.inputs = {
+        {"masks", port::kMask, "hair mask of every view", false, true, ""},
+        {"cameras", port::kCameras, "view cameras (default: nominal cameras)", true, false, ""}};
     n.outputs = {{"grid", port::kGrid, "grids hull, outer", false, false, ".vdb"}};
     n.params = {
-        {"resolution", ParamType::Int, "90", 8, 512, "cells along the longest axis of the hair's box (paper 90 x 67 x 67)", {}},
-        {"min_views", ParamType::Int, "3", 0, 64, "a voxel is in when it is hair in more than this many views (paper: more than three)", {}},
+        {"resolution",
+         ParamType::Int,
+         "90",
+         8,
+         512,
+         "cells along the longest axis of the hair's box (paper 90 x 67 x 67)",
+         {}},
+        {"min_views",
+         ParamType::Int,
+         "3",
+         0,
+         64,
+         "a voxel is in when it is hair in more than this many views (paper: more than three)",
+         {}},
         {"erode", ParamType::Int, "2", 0, 16, "erosion iterations (paper 2)", {}},
-        {"dilate", ParamType::Int, "2", 0, 16, "dilation iterations after the erosions (paper 2)", {}},
-        {"padding", ParamType::Int, "2", 0, 16, "empty voxels kept around the hull in the final grid", {}},
+        {"dilate",
+         ParamType::Int,
+         "2",
+         0,
+         16,
+         "dilation iterations after the erosions (paper 2)",
+         {}},
+        {"padding",
+         ParamType::Int,
+         "2",
+         0,
+         16,
+         "empty voxels kept around the hull in the final grid",
+         {}},
     };
     return n;
   }();
@@ -42,21 +68,9 @@ void run(NodeContext& ctx) {
   p.dilate = int(prm.getInt("dilate"));
   p.padding = int(prm.getInt("padding"));
 
-  CameraSet cams;
-  const bool have_cams = ctx.hasInput("cameras");
-  if (have_cams) cams = readCameras(ctx.input("cameras"));
   std::vector<MaskView> views;
-  for (const auto& in : ctx.inputs("masks")) {
-    if (!in.view) throw Error("hull: mask " + in.path + " has no view");
-    cv::Mat mask = readMask(in.path);
-    Camera cam = have_cams ? cams.find(in.view->name)
-                           : Camera::nominal(in.view->name, in.view->azimuth_deg, mask.cols, mask.rows);
-    if (cam.width != mask.cols || cam.height != mask.rows)
-      throw Error("hull: mask " + in.path + " is " + std::to_string(mask.cols) + "x" +
-                  std::to_string(mask.rows) + " but camera " + cam.view + " is " +
-                  std::to_string(cam.width) + "x" + std::to_string(cam.height));
-    views.push_back({cam, mask});
-  }
+  for (auto& v : readViewMasks(ctx, "hull"))
+    views.push_back({std::move(v.camera), std::move(v.mask)});
   ctx.progress(0.1, "voting");
   HullResult h = computeHull(views, p);
   for (const auto& w : h.warnings) ctx.warn(w);
@@ -65,8 +79,9 @@ void run(NodeContext& ctx) {
   const std::string dir = ctx.pictureDir();
   std::filesystem::create_directories(dir);
   writeImage(dir + "/hull_slices.png", slicePicture(h.frame, [&](size_t i) {
-               return h.outer[i] ? cv::Vec3b(80, 220, 255) : h.hull[i] ? cv::Vec3b(60, 120, 160)
-                                                                      : cv::Vec3b(0, 0, 0);
+               return h.outer[i]  ? cv::Vec3b(80, 220, 255)
+                      : h.hull[i] ? cv::Vec3b(60, 120, 160)
+                                  : cv::Vec3b(0, 0, 0);
              }));
   writeImage(dir + "/hull_projections.png", projectionPicture(h.frame, h.hull));
   ctx.progress(1.0);

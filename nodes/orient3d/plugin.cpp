@@ -6,6 +6,8 @@
 #include <hairgraph/camera.h>
 #include <hairgraph/image.h>
 #include <hairgraph/node.h>
+#include <hairgraph/views.h>
+#include <tbb/parallel_for.h>
 
 #include <cmath>
 #include <filesystem>
@@ -22,19 +24,50 @@ const NodeSpec& spec() {
         "visible (inside the mask, on the side of the grid centre facing the camera) the 2D "
         "orientation is lifted to the plane N = n x v; two views give D = N1 x N2, three or "
         "more the least-squares D of eq. 4 (Eigen). Writes hull, outer, orientation, confidence.";
-    n.inputs = {{"orient", port::kOrientMap, "2D orientation map of every view", false, true, ""},
-                {"masks", port::kMask, "hair mask of every view", false, true, ""},
-                {"grid", port::kGrid, "the hull node's grid (hull, outer)", false, false, ""},
-                {"cameras", port::kCameras, "view cameras (default: nominal cameras)", true, false, ""}};
-    n.outputs = {{"grid", port::kGrid, "grids hull, outer, orientation, confidence", false, false, ".vdb"}};
+    n.inputs = {
+        {"orient", port::kOrientMap, "2D orientation map of every view", false, true, ""},
+        {"masks", port::kMask, "hair mask of every view", false, true, ""},
+        {"grid", port::kGrid, "the hull node's grid (hull, outer)", false, false, ""},
+        {"cameras", port::kCameras, "view cameras (default: nominal cameras)", true, false, ""}};
+    n.outputs = {
+        {"grid", port::kGrid, "grids hull, outer, orientation, confidence", false, false, ".vdb"}};
     n.params = {
-        {"weighting", ParamType::String, "confidence", -1e300, 1e300,
+        {"weighting",
+         ParamType::String,
+         "confidence",
+         -1e300,
+         1e300,
          "eq. 4 view weights: confidence (c^2, measured better), paper (1/c^2 as printed), uniform",
          {"confidence", "paper", "uniform"}},
-        {"box", ParamType::Int, "5", 1, 31, "box side for the mean 2D confidence of eq. 4 (paper 5)", {}},
-        {"border", ParamType::Int, "4", 0, 64, "pixels near the mask edge not used (2D filters answer the silhouette there)", {}},
-        {"robust_rounds", ParamType::Int, "3", 0, 20, "reweighting rounds (Cauchy) against views that disagree; 0 = plain eq. 4", {}},
-        {"footprint", ParamType::Float, "1", 0, 8, "2D orientation averaged over this many voxel widths around the projection (0 = point sample)", {}},
+        {"box",
+         ParamType::Int,
+         "5",
+         1,
+         31,
+         "box side for the mean 2D confidence of eq. 4 (paper 5)",
+         {}},
+        {"border",
+         ParamType::Int,
+         "4",
+         0,
+         64,
+         "pixels near the mask edge not used (2D filters answer the silhouette there)",
+         {}},
+        {"robust_rounds",
+         ParamType::Int,
+         "3",
+         0,
+         20,
+         "reweighting rounds (Cauchy) against views that disagree; 0 = plain eq. 4",
+         {}},
+        {"footprint",
+         ParamType::Float,
+         "1",
+         0,
+         8,
+         "2D orientation averaged over this many voxel widths around the projection (0 = point "
+         "sample)",
+         {}},
     };
     return n;
   }();
@@ -51,32 +84,32 @@ void run(NodeContext& ctx) {
   GridSet grid = readGrids(ctx.input("grid"));
   const std::vector<float>& outer = grid.scalar("outer");
 
-  std::map<std::string, std::string> mask_of;
-  for (const auto& in : ctx.inputs("masks")) {
-    if (!in.view) throw Error("orient3d: mask " + in.path + " has no view");
-    mask_of[in.view->name] = in.path;
+  std::map<std::string, ViewMask> mask_of;
+  for (auto& m : readViewMasks(ctx, "orient3d")) {
+    const std::string name = m.view.name;
+    mask_of.emplace(name, std::move(m));
   }
-  CameraSet cams;
-  const bool have_cams = ctx.hasInput("cameras");
-  if (have_cams) cams = readCameras(ctx.input("cameras"));
-  std::vector<OrientView> views;
+  std::vector<const InputFile*> maps;
   for (const auto& in : ctx.inputs("orient")) {
     if (!in.view) throw Error("orient3d: orientation map " + in.path + " has no view");
-    auto it = mask_of.find(in.view->name);
-    if (it == mask_of.end()) {
+    if (!mask_of.count(in.view->name)) {
       ctx.warn("orient3d: view " + in.view->name + " has an orientation map but no mask; skipped");
       continue;
     }
-    OrientView v;
-    v.mask = readMask(it->second);
-    v.orient = readOrientMap(in.path);
-    v.camera = have_cams ? cams.find(in.view->name)
-                         : Camera::nominal(in.view->name, in.view->azimuth_deg, v.mask.cols, v.mask.rows);
-    if (v.orient.angle.size() != v.mask.size())
-      throw Error("orient3d: orientation map " + in.path + " and mask " + it->second +
-                  " differ in size");
-    views.push_back(std::move(v));
+    maps.push_back(&in);
   }
+  std::vector<OrientView> views(maps.size());
+  tbb::parallel_for(size_t(0), maps.size(), [&](size_t i) {
+    const InputFile& in = *maps[i];
+    const ViewMask& m = mask_of.at(in.view->name);
+    OrientView& v = views[i];
+    v.mask = m.mask;
+    v.camera = m.camera;
+    v.orient = readOrientMap(in.path);
+    if (v.orient.angle.size() != v.mask.size())
+      throw Error("orient3d: orientation map " + in.path + " and mask " + m.path +
+                  " differ in size");
+  });
   if (views.size() < 2) throw Error("orient3d: need at least two views with orientation maps");
   ctx.progress(0.2, "lifting");
   Orient3dResult r = computeOrientation3d(grid.frame, outer, views, p);
@@ -112,7 +145,7 @@ void run(NodeContext& ctx) {
 }  // namespace hairgraph
 
 HAIRGRAPH_NODE_ENTRY {
-  static const hairgraph::NodeDescriptor d{hairgraph::kAbiVersion, "orient3d", 2,
-                                           &hairgraph::spec, &hairgraph::run};
+  static const hairgraph::NodeDescriptor d{hairgraph::kAbiVersion, "orient3d", 2, &hairgraph::spec,
+                                           &hairgraph::run};
   return &d;
 }
