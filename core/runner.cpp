@@ -46,15 +46,19 @@ std::string fmtSeconds(double s) {
 /// instances' lines; otherwise plain lines only.
 class Progress {
  public:
-  Progress(std::ostream& out, bool tty, size_t total) : out_(out), tty_(tty), total_(total) {}
+  using Observer = decltype(RunOptions::on_progress);
+  Progress(std::ostream& out, bool tty, size_t total, Observer observer)
+      : out_(out), tty_(tty), total_(total), observer_(std::move(observer)) {}
 
   void start(const std::string& id) {
+    if (observer_) observer_(id, "running", 0.0, "");
     std::lock_guard<std::mutex> l(m_);
     active_[id] = {0.0, ""};
     if (!tty_) out_ << "start  " << id << "\n" << std::flush;
     redraw();
   }
   void update(const std::string& id, double f, const std::string& msg) {
+    if (observer_) observer_(id, "running", f, msg);
     std::lock_guard<std::mutex> l(m_);
     auto it = active_.find(id);
     if (it == active_.end()) return;
@@ -71,7 +75,9 @@ class Progress {
     out_ << text << "\n";
     redraw();
   }
-  void finish(const std::string& id, const std::string& text) {
+  void finish(const std::string& id, const std::string& state, const std::string& message,
+              const std::string& text) {
+    if (observer_) observer_(id, state, 1.0, message);
     std::lock_guard<std::mutex> l(m_);
     active_.erase(id);
     ++done_;
@@ -102,6 +108,7 @@ class Progress {
   std::ostream& out_;
   bool tty_;
   size_t total_, done_ = 0;
+  Observer observer_;
   std::mutex m_;
   std::map<std::string, std::pair<double, std::string>> active_;
 };
@@ -240,6 +247,7 @@ void printSummary(const RunResult& r, std::ostream& log) {
   log << "\n" << std::left << std::setw((int)w + 2) << "node" << std::setw(9) << "status" << "seconds\n";
   size_t ran = 0, cached = 0, failed = 0;
   for (const auto& i : r.instances) {
+    if (i.status == "unneeded") continue;
     log << std::left << std::setw((int)w + 2) << i.id << std::setw(9) << i.status << std::right
         << std::setw(7) << fmtSeconds(i.seconds) << "\n";
     ran += i.status == "ran";
@@ -258,7 +266,8 @@ std::string reportJson(const RunResult& r) {
   j["total_seconds"] = r.total_seconds;
   j["nodes"] = nlohmann::json::array();
   for (const auto& i : r.instances) {
-    if (i.status == "skipped") continue;  // never started: not part of the report's statuses
+    // Never started, or left out by --only: not part of the report's statuses.
+    if (i.status == "skipped" || i.status == "unneeded") continue;
     nlohmann::json n = {{"id", i.id}, {"type", i.type}, {"status", i.status},
                         {"seconds", i.seconds}, {"key", i.key}};
     n["view"] = i.view.empty() ? nlohmann::json(nullptr) : nlohmann::json(i.view);
@@ -275,11 +284,13 @@ RunResult runGraph(const RunOptions& o, std::ostream& log) {
   std::unique_ptr<Cache> cache;
   try {
     l = load(o, plugins);
-    for (const auto& f : o.force) {
-      bool known = std::any_of(l.plan.instances.begin(), l.plan.instances.end(),
-                               [&](const Instance& i) { return i.id == f || i.node == f; });
-      if (!known) throw Error("--force " + f + ": no such node or instance in " + o.graph);
-    }
+    for (const auto& [flag, names] : {std::pair{"--force", &o.force}, std::pair{"--only", &o.only}})
+      for (const auto& f : *names) {
+        bool known = std::any_of(l.plan.instances.begin(), l.plan.instances.end(),
+                                 [&](const Instance& i) { return i.id == f || i.node == f; });
+        if (!known)
+          throw Error(std::string(flag) + " " + f + ": no such node or instance in " + o.graph);
+      }
     cache = std::make_unique<Cache>(o.cache);
   } catch (const Error& e) {
     log << (dynamic_cast<const GraphError*>(&e) ? "" : "error: ") << e.what() << "\n";
@@ -292,16 +303,36 @@ RunResult runGraph(const RunOptions& o, std::ostream& log) {
   cache->removeStaleTemporaries();
 
   bool tty = o.progress < 0 ? ::isatty(STDERR_FILENO) && &log == &std::cerr : o.progress == 1;
-  Progress progress(log, tty, n);
+  // --only: the named instances and, through their producers, everything they need. Plans are
+  // in topological order, so one backward sweep closes the set.
+  std::vector<char> needed(n, o.only.empty());
+  for (size_t i = n; i-- > 0;) {
+    const Instance& inst = plan.instances[i];
+    if (std::find(o.only.begin(), o.only.end(), inst.id) != o.only.end() ||
+        std::find(o.only.begin(), o.only.end(), inst.node) != o.only.end())
+      needed[i] = 1;
+    if (needed[i])
+      for (int d : inst.deps) needed[d] = 1;
+  }
+  const size_t n_needed = (size_t)std::count(needed.begin(), needed.end(), 1);
+  Progress progress(log, tty, n_needed, o.on_progress);
   std::vector<std::optional<Manifest>> done(n);
   result.instances.resize(n);
   std::vector<std::vector<int>> dependents(n);
   std::vector<std::atomic<int>> pending(n);
   for (size_t i = 0; i < n; ++i) {
     const Instance& inst = plan.instances[i];
-    result.instances[i] = {inst.id, inst.type, inst.view ? inst.view->name : "", "skipped", 0.0, "", "", {}};
+    result.instances[i] = {inst.id,
+                           inst.type,
+                           inst.view ? inst.view->name : "",
+                           needed[i] ? "skipped" : "unneeded",
+                           0.0,
+                           "",
+                           "",
+                           {}};
     pending[i] = (int)inst.deps.size();
-    for (int d : inst.deps) dependents[d].push_back((int)i);
+    if (needed[i])
+      for (int d : inst.deps) dependents[d].push_back((int)i);
   }
   std::atomic<bool> failed{false};
 
@@ -363,15 +394,17 @@ RunResult runGraph(const RunOptions& o, std::ostream& log) {
       }
       cache->recordLast(inst.id, res.key);
       res.seconds = since(t);
-      progress.finish(inst.id, std::string(res.status == "ran" ? "ran    " : "cached ") + inst.id + "  " +
-                                   fmtSeconds(res.seconds) + " s");
+      progress.finish(inst.id, res.status, "",
+                      std::string(res.status == "ran" ? "ran    " : "cached ") + inst.id + "  " +
+                          fmtSeconds(res.seconds) + " s");
     } catch (const std::exception& e) {
       if (!tmp.empty()) cache->abortEntry(tmp);
       res.status = "failed";
       res.error = e.what();
       res.seconds = since(t);
       failed = true;
-      progress.finish(inst.id, "error: " + inst.id + " (" + inst.type + "): " + e.what());
+      progress.finish(inst.id, "failed", e.what(),
+                      "error: " + inst.id + " (" + inst.type + "): " + e.what());
       return false;
     }
     return true;
@@ -393,7 +426,7 @@ RunResult runGraph(const RunOptions& o, std::ostream& log) {
     // Collect the roots first: once tasks run, other counters reach zero too.
     std::vector<int> roots;
     for (size_t i = 0; i < n; ++i)
-      if (pending[i] == 0) roots.push_back((int)i);
+      if (pending[i] == 0 && needed[i]) roots.push_back((int)i);
     for (int i : roots) launch(i);
     tg.wait();
   });
@@ -407,6 +440,7 @@ RunResult runGraph(const RunOptions& o, std::ostream& log) {
   if (!failed) {
     try {
       for (const auto& po : plan.outputs) {
+        if (!done[po.producer]) continue;  // left out by --only
         const Manifest& m = *done[po.producer];
         const OutputRecord& rec = m.outputs.at(po.port);
         copyIfDifferent(cache->entryDir(m.key) + "/" + rec.file, (fs::path(o.out) / po.path).string(), rec.hash);

@@ -25,6 +25,7 @@ packages=(
   libdlib-dev libblas-dev liblapack-dev libdlib-data
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev libfmt-dev libspdlog-dev nlohmann-json3-dev libxxhash-dev libzstd-dev zlib1g-dev python3
+  libcpp-httplib-dev
 )
 
 if [ "$install" = 1 ]; then
@@ -42,6 +43,17 @@ if [ "$install" = 1 ]; then
   else
     echo "setup: all packages are installed"
   fi
+fi
+
+# The studio's web app: three.js (served to the page, so it works offline) and playwright-core
+# for its browser tests, from the lock file.
+web=tools/studio/web
+if [ "$install" = 1 ] && command -v npm >/dev/null; then
+  if [ ! -f $web/node_modules/.package-lock.json ] || [ $web/package-lock.json -nt $web/node_modules/.package-lock.json ]; then
+    (cd $web && npm ci --no-audit --no-fund --loglevel=error)
+  fi
+elif [ "$install" = 1 ]; then
+  echo "setup: npm not found: the studio's 3D view and browser tests need 'npm ci' in $web"
 fi
 
 jobs="$(nproc)"

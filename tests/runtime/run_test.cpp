@@ -113,6 +113,21 @@ TEST_F(RunTest, SetAndForce) {
   EXPECT_NE(r.output.find("--force nope: no such node"), std::string::npos) << r.output;
 }
 
+TEST_F(RunTest, OnlyRunsTheNamedInstanceAndWhatItNeeds) {
+  auto s = run("--only threshold[090]");
+  EXPECT_EQ(ran(s), (std::set<std::string>{"scale[090]", "threshold[090]"}));
+  EXPECT_EQ(s.size(), 2u);  // instances left out are not in the report
+  EXPECT_TRUE(fs::is_regular_file(dir / "out/masks/090.png"));
+  EXPECT_FALSE(fs::exists(dir / "out/masks/000.png"));
+  EXPECT_FALSE(fs::exists(dir / "out/total.txt"));
+  s = run();
+  EXPECT_EQ(s.at("threshold[090]"), "cached");
+  EXPECT_EQ(ran(s).size(), 7u);
+  auto r = runCli(args("--only nope"));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("--only nope: no such node"), std::string::npos) << r.output;
+}
+
 TEST_F(RunTest, ValidationErrorsStopBeforeAnythingRuns) {
   writeText(dir / "g.yaml", toyGraphWith("  bad:\n    type: toy_sum\n    inputs: { masks: scale.image }\n"));
   auto r = runCli(args());

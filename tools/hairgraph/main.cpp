@@ -7,6 +7,7 @@
 #include "hairgraph/cache.h"
 #include "hairgraph/plugin.h"
 #include "hairgraph/runner.h"
+#include "studio.h"
 
 using namespace hairgraph;
 
@@ -122,6 +123,8 @@ int main(int argc, char** argv) {
   add_common(run);
   run->add_option("--out", opt.out, "folder for the products")->capture_default_str();
   run->add_option("--report", opt.report, "write a JSON report");
+  run->add_option("--only", opt.only,
+                  "run only this node or instance and what it needs (repeatable)");
   run->add_option("--jobs,-j", opt.jobs, "instances run at once (default: all cores)")->check(CLI::NonNegativeNumber);
   bool plain = false;
   run->add_flag("--plain", plain, "plain progress lines even on a terminal");
@@ -132,6 +135,26 @@ int main(int argc, char** argv) {
   std::string node_name;
   auto* nodes = app.add_subcommand("nodes", "list node types, or print one's ports and parameters");
   nodes->add_option("name", node_name, "node type");
+
+  studio::StudioOptions studio_opt;
+  auto* studio = app.add_subcommand(
+      "studio", "serve the stroke editor and capture guide over a capture folder");
+  studio->add_option("--capture", studio_opt.capture, "capture folder (created if missing)")
+      ->required();
+  studio->add_option("--port", studio_opt.port, "port (0: any free one)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 65535));
+  studio
+      ->add_option("--bind", studio_opt.bind,
+                   "address to listen on (another than 127.0.0.1 lets a phone on the network in)")
+      ->capture_default_str();
+  studio->add_option("--graph", studio_opt.graph, "graph file (default: graphs/default.yaml)")
+      ->check(CLI::ExistingFile);
+  studio->add_option("--out", studio_opt.out, "folder for the products")->capture_default_str();
+  studio->add_option("--cache", studio_opt.cache, "cache folder")->capture_default_str();
+  studio->add_option("--web", studio_opt.web, "folder of the web app (default: tools/studio/web)");
+  studio->add_option("--jobs,-j", studio_opt.jobs, "instances run at once (default: all cores)")
+      ->check(CLI::NonNegativeNumber);
 
   std::string cache_dir = ".hairgraph/cache";
   auto* cache = app.add_subcommand("cache", "manage the cache");
@@ -152,6 +175,17 @@ int main(int argc, char** argv) {
       return r.exit_code;
     }
     if (*explain) return explainGraph(opt, std::cout);
+    if (*studio) {
+      studio::Studio server(studio_opt);
+      int port = server.bind();
+      std::string host = studio_opt.bind.find(':') != std::string::npos
+                             ? "[" + studio_opt.bind + "]"
+                             : studio_opt.bind;
+      std::cout << "studio: serving " << studio_opt.capture << " on http://" << host << ":" << port
+                << "/ (editor) and /capture.html (capture guide); Ctrl+C stops" << std::endl;
+      server.serve();
+      return 0;
+    }
     if (*nodes) return listNodes(node_name);
     if (*cache) {
       Cache c(cache_dir);

@@ -3,6 +3,7 @@
 /// the summary table, the JSON report, copying products into --out; and `explain`.
 #pragma once
 
+#include <functional>
 #include <iosfwd>
 #include <string>
 #include <vector>
@@ -22,11 +23,21 @@ struct RunOptions {
   std::vector<std::string> force;    ///< node names or instance ids to rerun
   std::vector<std::string> sets;     ///< node.param=value
   int progress = -1;                 ///< -1 auto (TTY), 0 plain lines, 1 rewrite in place
+  /// Node names or instance ids: run only these and what they need (empty = everything).
+  /// Products whose producer did not take part are left as they are.
+  std::vector<std::string> only;
+  /// Called from the worker threads as instances go: state "running" (fraction 0..1 and
+  /// the node's message), then "ran", "cached" or "failed" (message = the error).
+  std::function<void(const std::string& id, const std::string& state, double fraction,
+                     const std::string& message)>
+      on_progress;
 };
 
 struct InstanceResult {
   std::string id, type, view;
-  std::string status;  ///< "ran", "cached", "failed", "skipped" (not started after a failure)
+  /// "ran", "cached", "failed", "skipped" (not started after a failure), "unneeded" (left out
+  /// by RunOptions::only)
+  std::string status;
   double seconds = 0.0;
   std::string key;
   std::string error;

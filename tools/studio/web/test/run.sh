@@ -1,0 +1,14 @@
+#!/bin/sh
+# ctest's entry to the browser tests: skips (exit 77) only when node or Chromium is absent.
+#   sh tools/studio/web/test/run.sh BUILD_DIR
+web="$(cd "$(dirname "$0")/.." && pwd)"
+build="${1:?usage: run.sh BUILD_DIR}"
+chromium="${CHROMIUM:-/usr/bin/chromium}"
+if ! command -v node >/dev/null 2>&1; then echo "SKIP: node is not installed"; exit 77; fi
+if [ ! -x "$chromium" ]; then echo "SKIP: no Chromium at $chromium"; exit 77; fi
+if [ ! -d "$web/node_modules/playwright-core" ] || [ ! -d "$web/node_modules/three" ]; then
+  echo "error: $web/node_modules lacks playwright-core or three: run 'npm ci' there (tools/setup.sh does)" >&2
+  exit 1
+fi
+export HAIRGRAPH_CLI="$build/bin/hairgraph" STUDIO_SHOTS="${STUDIO_SHOTS:-$build/studio-screenshots}"
+cd "$web" && exec node --test --test-concurrency=1 test/browser.test.mjs
