@@ -61,24 +61,28 @@ export function drawGuide(ctx, w, h, deg) {
   ctx.fillText('top of the hair', w * 0.12, HAIR_TOP * h - h / 100);
 
   ctx.strokeStyle = 'rgba(255, 255, 255, 0.9)';
-  // Skull.
-  ctx.beginPath();
-  ctx.ellipse(cx, cy, rx, ry, 0, 0, 2 * Math.PI);
-  ctx.stroke();
-  // Jaw and chin: toward the face side, drawn while the face is at least half visible.
+  // Skull, open below where the jaw meets it (the back of the head reaches lower).
   const chinY = HEAD_TOP * h + hh;
   const chinX = cx + face * rx * 0.45 * Math.abs(s) ** 0.7;
+  ctx.beginPath();
   if (c > -0.3) {
-    ctx.beginPath();
-    ctx.moveTo(cx - rx * (face > 0 ? 0.2 : 0.95), cy + ry * 0.35);
-    ctx.quadraticCurveTo(cx - rx * 0.8 * (face > 0 ? 0 : 1) + chinX - cx, chinY, chinX, chinY);
-    ctx.quadraticCurveTo(
-        cx + rx * 0.8 * (face < 0 ? 0 : 1) + chinX - cx, chinY, cx + rx * (face < 0 ? 0.2 : 0.95),
-        cy + ry * 0.35);
-    ctx.stroke();
+    const front = Math.asin(0.35);
+    const back = front + 0.55 * Math.abs(s);
+    const tR = face < 0 ? back : front;
+    const tL = Math.PI - (face < 0 ? front : back);
+    ctx.ellipse(cx, cy, rx, ry, 0, tL, 2 * Math.PI + tR);
+    // Jaw and chin, toward the side the face points to.
+    const [lx, ly] = [cx + rx * Math.cos(tL), cy + ry * Math.sin(tL)];
+    const [rxp, ryp] = [cx + rx * Math.cos(tR), cy + ry * Math.sin(tR)];
+    ctx.moveTo(lx, ly);
+    ctx.quadraticCurveTo(lx + (chinX - lx) * 0.15, chinY - 0.04 * hh, chinX, chinY);
+    ctx.quadraticCurveTo(rxp + (chinX - rxp) * 0.15, chinY - 0.04 * hh, rxp, ryp);
+  } else {
+    ctx.ellipse(cx, cy, rx, ry, 0, 0, 2 * Math.PI);
   }
+  ctx.stroke();
   // Features of the visible face: eye line, nose.
-  if (c > 0.05) {
+  if (c > -0.05) {
     const eyeY = cy + 0.12 * hh;
     const mid = cx + face * rx * s * s * 0.6 + face * rx * Math.abs(s) * 0.2;
     ctx.beginPath();
@@ -95,7 +99,7 @@ export function drawGuide(ctx, w, h, deg) {
   }
   // The ear on the camera's side (sides and diagonals).
   if (Math.abs(s) > 0.3) {
-    const earX = cx - face * rx * 0.15 * Math.abs(s) + face * rx * 0.1 * c;
+    const earX = cx - face * rx * (0.75 * c + 0.1);
     ctx.beginPath();
     ctx.ellipse(earX, cy + 0.12 * hh, rx * 0.12, 0.1 * hh, 0, 0, 2 * Math.PI);
     ctx.stroke();

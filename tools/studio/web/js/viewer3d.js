@@ -45,7 +45,13 @@ export async function showStrands(canvas, status) {
   if (headText) {
     const head = new OBJLoader().parse(headText);
     head.traverse((o) => {
-      if (o.isMesh) o.material = new THREE.MeshStandardMaterial({color: 0xc8a890, roughness: 0.8});
+      // See-through, like the strand pictures: guides close to or under the template
+      // scalp stay visible.
+      if (o.isMesh) {
+        o.material = new THREE.MeshStandardMaterial(
+            {color: 0xc8a890, roughness: 0.8, transparent: true, opacity: 0.45, depthWrite: false});
+        o.renderOrder = 1;
+      }
     });
     scene.add(head);
     viewer.content.push(head);

@@ -46,7 +46,7 @@ function startStudio(capture, name) {
 }
 
 async function newPage(url) {
-  const page = await browser.newPage({ viewport: { width: 1500, height: 1000 } });
+  const page = await browser.newPage();
   const errors = [];
   page.on('pageerror', (e) => errors.push(e.message));
   page.on('console', (m) => { if (m.type() === 'error' && !/404/.test(m.text())) errors.push(m.text()); });
@@ -55,15 +55,18 @@ async function newPage(url) {
 }
 
 before(async () => {
-  browser = await chromium.launch({
+  // A persistent context is how playwright takes a fresh --user-data-dir of ours.
+  browser = await chromium.launchPersistentContext(fs.mkdtempSync(path.join(tmp, 'profile-')), {
     executablePath: browserPath,
     headless: true,
-    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+    viewport: {width: 1500, height: 1000},
+    args: [
+      '--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
       '--disable-background-networking', '--disable-component-update', '--disable-sync',
-      `--user-data-dir=${fs.mkdtempSync(path.join(tmp, 'profile-'))}`,
       // WebGL on the CPU for the 3D view; a fake camera for the capture guide.
       '--use-angle=swiftshader', '--enable-unsafe-swiftshader',
-      '--use-fake-device-for-media-stream', '--use-fake-ui-for-media-stream'],
+      '--use-fake-device-for-media-stream', '--use-fake-ui-for-media-stream'
+    ],
   });
 });
 
@@ -157,6 +160,9 @@ test('stroke editor: draw, save, only that view is re-segmented, then build hair
   assert.deepEqual(px.notShape, [255, 255, 0, 255]);
   assert.deepEqual(px.erased.slice(0, 3), [0, 0, 0], 'the eraser removed paint');
   await page.waitForFunction(() => !document.getElementById('overlay').hidden);
+  const imagesLoaded = () => page.waitForFunction(
+      () => [...document.querySelectorAll('.view img')].every((i) => i.complete && i.naturalWidth > 0));
+  await imagesLoaded();
   await page.screenshot({ path: path.join(shots, 'editor-saved.png') });
 
   // Build hair: progress per node, then the strands over each photo and the 3D view.
@@ -165,6 +171,7 @@ test('stroke editor: draw, save, only that view is re-segmented, then build hair
   const total = await page.locator('#progress li').count();
   assert.ok(total > 20, `${total} nodes listed`);
   await page.screenshot({ path: path.join(shots, 'build-progress.png') });
+  assert.equal(await page.$eval('#no-overlay', (e) => e.offsetParent), null, 'no "no mask" note over the mask');
   await page.waitForFunction(() => window.studioViewer && window.studioViewer.strands > 0, null, { timeout: 540_000 });
   assert.match(await page.textContent('#build-summary'), /^done/);
   const states = await page.$$eval('#progress li', (l) => l.map((e) => e.className));
@@ -215,7 +222,10 @@ test('capture guide: fake camera, template outline, upload NNN.jpg, missing view
   assert.match(await page.textContent('#missing'), /missing: 000 045 090 135 180 225 270 315/);
   await page.screenshot({ path: path.join(shots, 'capture-000.png') });
   await page.click('#shoot');
-  await page.waitForFunction(() => /saved 000\.jpg/.test(document.getElementById('status').textContent), null, { timeout: 30_000 });
+  await page.waitForFunction(
+      () => /^missing: 045 /.test(document.getElementById('missing').textContent), null,
+      {timeout: 30_000});
+  assert.match(await page.textContent('#status'), /saved 000\.jpg \(\d+ x \d+\)/);
   assert.ok(fs.existsSync(path.join(capture, '000.jpg')));
   const head = fs.readFileSync(path.join(capture, '000.jpg')).subarray(0, 2);
   assert.deepEqual([...head], [0xff, 0xd8], 'a JPEG');

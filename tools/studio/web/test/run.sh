@@ -2,7 +2,7 @@
 # ctest's entry to the browser tests: skips (exit 77) only when node or Chromium is absent.
 #   sh tools/studio/web/test/run.sh BUILD_DIR
 web="$(cd "$(dirname "$0")/.." && pwd)"
-build="${1:?usage: run.sh BUILD_DIR}"
+build="$(cd "${1:?usage: run.sh BUILD_DIR}" && pwd)"
 chromium="${CHROMIUM:-/usr/bin/chromium}"
 if ! command -v node >/dev/null 2>&1; then echo "SKIP: node is not installed"; exit 77; fi
 if [ ! -x "$chromium" ]; then echo "SKIP: no Chromium at $chromium"; exit 77; fi
