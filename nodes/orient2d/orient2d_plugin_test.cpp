@@ -5,6 +5,7 @@
 
 #include <hairgraph/image.h>
 #include <hairgraph/node.h>
+#include <hairgraph/node_test_context.h>
 #include <hairgraph/orient_map.h>
 
 #include <dlfcn.h>
@@ -22,48 +23,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-class TestContext : public NodeContext {
- public:
-  TestContext(std::map<std::string, std::vector<InputFile>> in, std::string out_dir, Params params)
-      : inputs_(std::move(in)), dir_(std::move(out_dir)), params_(std::move(params)) {
-    view_ = View{"045", 45.0};
-    views_ = {*view_};
-  }
-  const std::string& id() const override { return id_; }
-  const Params& params() const override { return params_; }
-  const std::optional<View>& view() const override { return view_; }
-  const std::vector<View>& views() const override { return views_; }
-  const std::vector<InputFile>& inputs(const std::string& port) const override {
-    static const std::vector<InputFile> none;
-    auto it = inputs_.find(port);
-    return it == inputs_.end() ? none : it->second;
-  }
-  std::string output(const std::string& port) const override { return dir_ + "/" + port + ".exr"; }
-  std::string pictureDir() const override { return dir_ + "/pictures"; }
-  void progress(double, const std::string&) const override {}
-  void warn(const std::string&) const override {}
-
- private:
-  std::string id_ = "orient2d[045]";
-  std::map<std::string, std::vector<InputFile>> inputs_;
-  std::string dir_;
-  Params params_;
-  std::optional<View> view_;
-  std::vector<View> views_;
-};
-
 const NodeDescriptor* loadPlugin() {
-  const std::string path = std::string(HAIRGRAPH_PLUGIN_DIR) + "/orient2d.so";
-  void* lib = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
-  if (!lib) return nullptr;
-  auto entry = reinterpret_cast<const NodeDescriptor* (*)()>(dlsym(lib, HAIRGRAPH_ENTRY_NAME));
-  return entry ? entry() : nullptr;
-}
-
-Params defaults(const NodeSpec& spec) {
-  std::map<std::string, std::string> v;
-  for (const ParamSpec& p : spec.params) v[p.name] = p.default_value;
-  return Params(v);
+  return loadNodeDescriptor(std::string(HAIRGRAPH_PLUGIN_DIR) + "/orient2d.so");
 }
 
 }  // namespace
@@ -88,9 +49,10 @@ TEST(Orient2dPlugin, RunsOnFiles) {
   writeImage((dir / "grey.png").string(), grey);
   writeImage((dir / "mask.png").string(), mask);
 
-  TestContext ctx({{"image", {InputFile{(dir / "grey.png").string(), View{"045", 45.0}}}},
-                   {"mask", {InputFile{(dir / "mask.png").string(), View{"045", 45.0}}}}},
-                  dir.string(), defaults(d->spec()));
+  const View v045{"045", 45.0};
+  TestNodeContext ctx(d->spec(), dir, "orient2d[045]", v045);
+  ctx.setInput("image", (dir / "grey.png").string(), v045);
+  ctx.setInput("mask", (dir / "mask.png").string(), v045);
   d->run(ctx);
   ASSERT_TRUE(fs::exists(dir / "orient.exr"));
   EXPECT_TRUE(fs::exists(dir / "pictures" / "orient2d_045.png"));
@@ -113,9 +75,9 @@ TEST(Orient2dPlugin, RunsOnFiles) {
 
   // A mask of another size is an Error naming the file, not a crash.
   writeImage((dir / "small.png").string(), cv::Mat(10, 10, CV_8U, cv::Scalar(255)));
-  TestContext bad({{"image", {InputFile{(dir / "grey.png").string(), {}}}},
-                   {"mask", {InputFile{(dir / "small.png").string(), {}}}}},
-                  dir.string(), defaults(d->spec()));
+  TestNodeContext bad(d->spec(), dir, "orient2d[045]", v045);
+  bad.setInput("image", (dir / "grey.png").string());
+  bad.setInput("mask", (dir / "small.png").string());
   EXPECT_THROW(d->run(bad), Error);
   fs::remove_all(dir);
 }

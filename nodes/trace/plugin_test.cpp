@@ -8,6 +8,7 @@
 #include "hairgraph/grid.h"
 #include "hairgraph/mesh.h"
 #include "hairgraph/node.h"
+#include "hairgraph/node_test_context.h"
 #include "hairgraph/strands.h"
 
 extern "C" const hairgraph::NodeDescriptor* hairgraph_node_descriptor();
@@ -15,51 +16,13 @@ extern "C" const hairgraph::NodeDescriptor* hairgraph_node_descriptor();
 using namespace hairgraph;
 namespace fs = std::filesystem;
 
-namespace {
-class FakeContext : public NodeContext {
- public:
-  FakeContext(const NodeSpec& spec, const fs::path& dir) : dir_(dir) {
-    std::map<std::string, std::string> v;
-    for (const auto& p : spec.params) v[p.name] = p.default_value;
-    params_ = Params(v);
-    fs::create_directories(dir / "pictures");
-  }
-  const std::string& id() const override { return id_; }
-  const Params& params() const override { return params_; }
-  const std::optional<View>& view() const override { return view_; }
-  const std::vector<View>& views() const override { return views_; }
-  const std::vector<InputFile>& inputs(const std::string& port) const override {
-    static const std::vector<InputFile> none;
-    auto it = inputs_.find(port);
-    return it == inputs_.end() ? none : it->second;
-  }
-  std::string output(const std::string& port) const override {
-    return (dir_ / ("out_" + port)).string() + (port == "stats" ? ".yaml" : ".hgs");
-  }
-  std::string pictureDir() const override { return (dir_ / "pictures").string(); }
-  void progress(double, const std::string& m) const override { last_ = m; }
-  void warn(const std::string& m) const override { warnings_.push_back(m); }
-
-  std::map<std::string, std::vector<InputFile>> inputs_;
-  mutable std::string last_;
-  mutable std::vector<std::string> warnings_;
-
- private:
-  fs::path dir_;
-  std::string id_ = "trace";
-  Params params_;
-  std::optional<View> view_;
-  std::vector<View> views_;
-};
-}  // namespace
-
 TEST(TracePlugin, OneStrandPerGrowthVertexThroughFiles) {
   const NodeDescriptor* d = hairgraph_node_descriptor();
   ASSERT_EQ(d->abi_version, kAbiVersion);
   ASSERT_STREQ(d->type_name, "trace");
   const fs::path dir = fs::path(testing::TempDir()) / "trace_plugin";
   fs::remove_all(dir);
-  FakeContext ctx(d->spec(), dir);
+  TestNodeContext ctx(d->spec(), dir, "trace");
 
   // Field: straight down inside a box (world units: 1 voxel = 2).
   GridSet g;
@@ -85,8 +48,8 @@ TEST(TracePlugin, OneStrandPerGrowthVertexThroughFiles) {
   for (auto v : m.vertices()) m.set_normal(v, TriMesh::Normal(0, 0, 1));
   writeMesh((dir / "growth.obj").string(), m);
 
-  ctx.inputs_["grid"] = {{(dir / "grid.vdb").string(), std::nullopt}};
-  ctx.inputs_["growth"] = {{(dir / "growth.obj").string(), std::nullopt}};
+  ctx.setInput("grid", (dir / "grid.vdb").string());
+  ctx.setInput("growth", (dir / "growth.obj").string());
   d->run(ctx);
 
   const Strands s = readStrands(ctx.output("strands"));
@@ -99,8 +62,8 @@ TEST(TracePlugin, OneStrandPerGrowthVertexThroughFiles) {
   EXPECT_EQ(s.size(15), 2u);  // outside the grid: the fallback
   EXPECT_GT(s.size(0), 20u);  // runs down to the bottom of the box
   EXPECT_LT(s.strand(0)[s.size(0) - 1].y(), -28.f);
-  EXPECT_EQ(ctx.warnings_.size(), 1u);  // the fallback is reported
+  EXPECT_EQ(ctx.warnings().size(), 1u);  // the fallback is reported
   EXPECT_TRUE(fs::exists(dir / "pictures" / "strands_front.png"));
   EXPECT_TRUE(fs::exists(dir / "pictures" / "strands_side.png"));
-  std::printf("%s\n", ctx.last_.c_str());
+  std::printf("%s\n", ctx.lastMessage().c_str());
 }

@@ -7,7 +7,9 @@ Asserts properties of the real output against the capture's truth:
   2. hairgraph-eval (when built) scores the guides above a fixed F1 floor;
   3. a second run reports every instance cached;
   4. changing one view's strokes reruns that view's segment and what its new mask feeds,
-     and nothing of the other seven views.
+     and nothing of the other seven views;
+  5. `hairgraph run --eval`, with the truth back in the capture, runs nothing new and gives
+     the figures hairgraph-eval gives (OUT/eval.json).
 
   e2e_test.py BUILD_DIR SOURCE_DIR
 """
@@ -35,9 +37,9 @@ def check(cond, what):
         failures.append(what)
 
 
-def run(capture, out, cache, report):
+def run(capture, out, cache, report, extra=()):
     cmd = [hairgraph, "run", os.path.join(source, "graphs", "default.yaml"), "--capture", capture,
-           "--out", out, "--cache", cache, "--report", report, "--jobs", "2"]
+           "--out", out, "--cache", cache, "--report", report, "--jobs", "2", *extra]
     p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     if p.returncode != 0:
         print(p.stdout[-4000:])
@@ -112,6 +114,21 @@ try:
                "diffuse", "trace", "trim", "export"}
     check(all(i in allowed or i.startswith("overlay[") for i in ran),
           "only 045's chain, the gathering nodes and the overlays reran")
+
+    # 5. --eval on the capture with its truth: nothing reruns (truth/ is not an input), and
+    # OUT/eval.json holds the same figures as hairgraph-eval on the same products.
+    shutil.move(truth, os.path.join(capture, "truth"))
+    rep = run(capture, out, cache, report, ["--eval"])
+    check(all(n["status"] == "cached" for n in rep["nodes"]), "--eval run: every instance cached")
+    ej = os.path.join(out, "eval.json")
+    check(os.path.exists(ej), "--eval wrote OUT/eval.json")
+    if os.path.exists(ej) and os.path.exists(evaluator):
+        ej2 = os.path.join(work, "eval2.json")
+        subprocess.run([evaluator, "--truth", os.path.join(capture, "truth"), "--result", out,
+                        "--json", ej2], check=True, stdout=subprocess.DEVNULL)
+        a = json.load(open(ej))["strands"]["scores"]
+        b = json.load(open(ej2))["strands"]["scores"]
+        check(a == b, "--eval figures equal hairgraph-eval's")
 finally:
     shutil.rmtree(work, ignore_errors=True)
 

@@ -614,7 +614,16 @@ GridReport gridReport(const GridSet& g, const Strands& truth, const Pose& pose, 
                       std::vector<std::string>& notes, const std::string& name) {
   GridReport r;
   const VoxelMask tv = voxelizeStrandsInFrame(truth, pose, g.frame, 1);
-  if (g.scalars.count("hull")) r.volume = volumeScore(g.scalar("hull"), tv);
+  if (g.scalars.count("hull")) {
+    r.volume = volumeScore(g.scalar("hull"), tv);
+    if (g.scalars.count("inside_head")) {
+      std::vector<float> hair = g.scalar("hull");
+      const auto& head = g.scalar("inside_head");
+      for (size_t i = 0; i < hair.size(); ++i)
+        if (head[i] > 0.5f) hair[i] = 0.f;
+      r.hair = volumeScore(hair, tv);
+    }
+  }
   if (orientation) {
     if (!g.vectors.count("orientation")) {
       notes.push_back(name + ": no 'orientation' grid");
@@ -793,6 +802,10 @@ std::string json(const GridReport& g) {
     f.push_back("\"volume\": {\"iou\": " + num(g.volume->iou) + ", \"coverage\": " +
                 num(g.volume->coverage) + ", \"hull_voxels\": " + std::to_string(g.volume->hull_voxels) +
                 ", \"truth_voxels\": " + std::to_string(g.volume->truth_voxels) + "}");
+  if (g.hair)
+    f.push_back("\"hair_volume\": {\"iou\": " + num(g.hair->iou) + ", \"coverage\": " +
+                num(g.hair->coverage) + ", \"hull_voxels\": " + std::to_string(g.hair->hull_voxels) +
+                ", \"truth_voxels\": " + std::to_string(g.hair->truth_voxels) + "}");
   if (g.outer) f.push_back("\"orientation_outer\": " + json(*g.outer));
   if (g.inside) f.push_back("\"orientation_inside\": " + json(*g.inside));
   std::string o = "{";
@@ -875,6 +888,11 @@ std::string toTable(const Report& r) {
       std::snprintf(b, sizeof b, " IoU vs true hair volume %.3f (keeps %.1f%% of it; %zu / %zu voxels)",
                     g->volume->iou, 100 * g->volume->coverage, g->volume->hull_voxels,
                     g->volume->truth_voxels);
+      o << b;
+    }
+    if (g->hair) {
+      std::snprintf(b, sizeof b, " | without the head %.3f (keeps %.1f%%; %zu voxels)",
+                    g->hair->iou, 100 * g->hair->coverage, g->hair->hull_voxels);
       o << b;
     }
     if (g->outer) {

@@ -155,6 +155,9 @@ struct ViewReport {
 };
 struct GridReport {
   std::optional<VolumeScore> volume;    ///< hull grid vs true hair volume
+  /// hull minus the voxels inside the posed head (grids with 'inside_head', i.e. diffuse's):
+  /// the volume the strands may actually occupy, vs true hair volume
+  std::optional<VolumeScore> hair;
   std::optional<AngleStats> outer, inside;
 };
 struct Report {

@@ -1,10 +1,13 @@
 // hairgraph: run graphs of node plugins, explain what would run, list node types, manage
 // the cache.
 #include <CLI/CLI.hpp>
+#include <filesystem>
 #include <iomanip>
 #include <iostream>
 
+#include "eval.h"
 #include "hairgraph/cache.h"
+#include "hairgraph/fs.h"
 #include "hairgraph/plugin.h"
 #include "hairgraph/runner.h"
 
@@ -94,6 +97,26 @@ int listNodes(const std::string& name) {
   return 0;
 }
 
+// After a successful run on a synthetic capture: score the products against its truth/
+// (the same figures as hairgraph-eval), print the table, keep it as OUT/eval.json.
+int evaluateRun(const RunOptions& opt) {
+  const std::string truth = opt.capture + "/truth";
+  if (!std::filesystem::is_directory(truth)) {
+    std::cerr << "eval: " << opt.capture << " has no truth/ folder (only synthetic captures do); "
+              << "nothing to score\n";
+    return 0;
+  }
+  eval::Options e;
+  e.truth_dir = truth;
+  e.result_dir = opt.out;
+  const eval::Report r = eval::evaluate(e);
+  std::cout << eval::toTable(r);
+  const std::string json = opt.out + "/eval.json";
+  writeFileAtomic(json, eval::toJson(r));
+  std::cerr << "eval: figures in " << json << "\n";
+  return 0;
+}
+
 std::string humanBytes(unsigned long long b) {
   const char* units[] = {"B", "KiB", "MiB", "GiB", "TiB"};
   double x = (double)b;
@@ -125,6 +148,10 @@ int main(int argc, char** argv) {
   run->add_option("--jobs,-j", opt.jobs, "instances run at once (default: all cores)")->check(CLI::NonNegativeNumber);
   bool plain = false;
   run->add_flag("--plain", plain, "plain progress lines even on a terminal");
+  bool score = false;
+  run->add_flag("--eval", score,
+                "then score the products against the capture's truth/ (synthetic captures), "
+                "print the figures and write OUT/eval.json");
 
   auto* explain = app.add_subcommand("explain", "say for each instance whether it would run, and why");
   add_common(explain);
@@ -149,6 +176,7 @@ int main(int argc, char** argv) {
     if (*run) {
       if (plain) opt.progress = 0;
       RunResult r = runGraph(opt, std::cerr);
+      if (r.exit_code == 0 && score) return evaluateRun(opt);
       return r.exit_code;
     }
     if (*explain) return explainGraph(opt, std::cout);

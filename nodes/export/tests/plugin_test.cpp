@@ -10,6 +10,7 @@
 #include <hairgraph/hairio.h>
 #include <hairgraph/mesh.h>
 #include <hairgraph/node.h>
+#include <hairgraph/node_test_context.h>
 #include <hairgraph/pose.h>
 #include <hairgraph/strands.h>
 
@@ -25,47 +26,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-class TestContext : public NodeContext {
- public:
-  TestContext(std::map<std::string, std::vector<InputFile>> in, std::string dir, Params params,
-              std::map<std::string, std::string> ext)
-      : inputs_(std::move(in)),
-        dir_(std::move(dir)),
-        params_(std::move(params)),
-        ext_(std::move(ext)) {}
-  const std::string& id() const override { return id_; }
-  const Params& params() const override { return params_; }
-  const std::optional<View>& view() const override { return view_; }
-  const std::vector<View>& views() const override { return views_; }
-  const std::vector<InputFile>& inputs(const std::string& port) const override {
-    static const std::vector<InputFile> none;
-    auto it = inputs_.find(port);
-    return it == inputs_.end() ? none : it->second;
-  }
-  std::string output(const std::string& port) const override {
-    return dir_ + "/" + port + ext_.at(port);
-  }
-  std::string pictureDir() const override { return dir_ + "/pictures"; }
-  void progress(double, const std::string&) const override {}
-  void warn(const std::string& m) const override { warnings.push_back(m); }
-  mutable std::vector<std::string> warnings;
-
- private:
-  std::string id_ = "export";
-  std::map<std::string, std::vector<InputFile>> inputs_;
-  std::string dir_;
-  Params params_;
-  std::map<std::string, std::string> ext_;
-  std::optional<View> view_;
-  std::vector<View> views_;
-};
-
 const NodeDescriptor* loadPlugin() {
-  const std::string path = std::string(HAIRGRAPH_PLUGIN_DIR) + "/export.so";
-  void* lib = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
-  if (!lib) return nullptr;
-  auto entry = reinterpret_cast<const NodeDescriptor* (*)()>(dlsym(lib, HAIRGRAPH_ENTRY_NAME));
-  return entry ? entry() : nullptr;
+  return loadNodeDescriptor(std::string(HAIRGRAPH_PLUGIN_DIR) + "/export.so");
 }
 
 }  // namespace
@@ -106,17 +68,14 @@ TEST(ExportPlugin, RunsOnFiles) {
   writeMesh(dir.file("growth.obj"), growth);
   writeMesh(dir.file("head.obj"), growth);
 
-  std::map<std::string, std::string> params, ext;
-  for (const auto& p : d->spec().params) params[p.name] = p.default_value;
-  params["vertices"] = "16";
-  for (const auto& p : d->spec().outputs) ext[p.name] = p.extension;
-  TestContext ctx({{"strands", {{dir.file("in.hgs"), {}}}},
-                   {"pose", {{dir.file("pose.yaml"), {}}}},
-                   {"growth", {{dir.file("growth.obj"), {}}}},
-                   {"head", {{dir.file("head.obj"), {}}}}},
-                  dir.path.string(), Params(params), ext);
+  TestNodeContext ctx(d->spec(), dir.path, "export");
+  ctx.setParam("vertices", "16");
+  ctx.setInput("strands", dir.file("in.hgs"));
+  ctx.setInput("pose", dir.file("pose.yaml"));
+  ctx.setInput("growth", dir.file("growth.obj"));
+  ctx.setInput("head", dir.file("head.obj"));
   d->run(ctx);
-  EXPECT_TRUE(ctx.warnings.empty()) << ctx.warnings.front();
+  EXPECT_TRUE(ctx.warnings().empty()) << ctx.warnings().front();
   EXPECT_TRUE(fs::exists(dir.file("pictures/guides.png")));
 
   const Strands g = readStrands(ctx.output("strands"));
