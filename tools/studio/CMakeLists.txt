@@ -18,3 +18,5 @@ gtest_discover_tests(studio_test WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY
 # (77) only when node or Chromium is absent.
 add_test(NAME studio_browser COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/web/test/run.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(studio_browser PROPERTIES LABELS studio SKIP_RETURN_CODE 77 TIMEOUT 900)
+add_test(NAME studio_web_unit COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/web/test/run.sh ${CMAKE_BINARY_DIR} unit)
+set_tests_properties(studio_web_unit PROPERTIES LABELS studio SKIP_RETURN_CODE 77 TIMEOUT 60)

@@ -224,7 +224,20 @@ async function upload(canvas) {
 
 async function shoot() {
   const v = $('video');
-  if (!v.videoWidth) return;
+  if (!v.videoWidth || state.counting) return;
+  // The self-timer: time to lift a selfie stick or step back after pressing.
+  const seconds = Number($('timer').value);
+  if (seconds > 0) {
+    state.counting = true;
+    const box = $('countdown');
+    box.hidden = false;
+    for (let t = seconds; t > 0; t--) {
+      box.textContent = t;
+      await new Promise((r) => setTimeout(r, 1000));
+    }
+    box.hidden = true;
+    state.counting = false;
+  }
   const c = document.createElement('canvas');
   c.width = v.videoWidth;
   c.height = v.videoHeight;

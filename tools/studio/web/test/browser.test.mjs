@@ -49,7 +49,7 @@ async function newPage(url) {
   const page = await browser.newPage();
   const errors = [];
   page.on('pageerror', (e) => errors.push(e.message));
-  page.on('console', (m) => { if (m.type() === 'error' && !/404/.test(m.text())) errors.push(m.text()); });
+  page.on('console', (m) => { if (m.type() === 'error' && !/status of (404|409)/.test(m.text())) errors.push(m.text()); });
   await page.goto(url);
   return { page, errors };
 }
@@ -235,6 +235,25 @@ test('capture guide: fake camera, template outline, upload NNN.jpg, missing view
   await page.click('#view-buttons button[data-view="090"]');
   await page.screenshot({ path: path.join(shots, 'capture-090.png') });
   assert.deepEqual(fs.readdirSync(capture).sort(), ['000.jpg']);
+  // A view whose photo is there in another format: the page shows the server's error and
+  // nothing is written.
+  fs.writeFileSync(path.join(capture, '135.png'), 'not really a png');
+  await page.click('#view-buttons button[data-view="135"]');
+  await page.click('#shoot');
+  await page.waitForFunction(() => document.getElementById('status').classList.contains('error'));
+  assert.match(await page.textContent('#status'), /not saved: view 135 already has 135\.png/);
+  await page.screenshot({path: path.join(shots, 'capture-error.png')});
+  fs.rmSync(path.join(capture, '135.png'));
+  // The self-timer (selfie stick): a countdown, then the photo.
+  await page.click('#view-buttons button[data-view="090"]');
+  await page.selectOption('#timer', '3');
+  await page.click('#shoot');
+  await page.waitForSelector('#countdown:not([hidden])');
+  assert.equal(await page.textContent('#countdown'), '3');
+  await page.waitForFunction(
+      () => /saved 090\.jpg/.test(document.getElementById('status').textContent), null,
+      {timeout: 30_000});
+  assert.deepEqual(fs.readdirSync(capture).sort(), ['000.jpg', '090.jpg']);
   assert.deepEqual(errors, []);
   await page.close();
 });

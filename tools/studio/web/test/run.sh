@@ -1,10 +1,13 @@
 #!/bin/sh
-# ctest's entry to the browser tests: skips (exit 77) only when node or Chromium is absent.
-#   sh tools/studio/web/test/run.sh BUILD_DIR
+# ctest's entry to the web app's tests: skips (exit 77) only when node (or, for the browser
+# tests, Chromium) is absent.
+#   sh tools/studio/web/test/run.sh BUILD_DIR          browser tests (playwright-core + Chromium)
+#   sh tools/studio/web/test/run.sh BUILD_DIR unit     the stroke model alone (node)
 web="$(cd "$(dirname "$0")/.." && pwd)"
-build="$(cd "${1:?usage: run.sh BUILD_DIR}" && pwd)"
-chromium="${CHROMIUM:-/usr/bin/chromium}"
+build="$(cd "${1:?usage: run.sh BUILD_DIR [unit]}" && pwd)"
 if ! command -v node >/dev/null 2>&1; then echo "SKIP: node is not installed"; exit 77; fi
+if [ "$2" = unit ]; then cd "$web" && exec node --test test/strokes.test.mjs; fi
+chromium="${CHROMIUM:-/usr/bin/chromium}"
 if [ ! -x "$chromium" ]; then echo "SKIP: no Chromium at $chromium"; exit 77; fi
 if [ ! -d "$web/node_modules/playwright-core" ] || [ ! -d "$web/node_modules/three" ]; then
   echo "error: $web/node_modules lacks playwright-core or three: run 'npm ci' there (tools/setup.sh does)" >&2
