@@ -340,6 +340,7 @@ struct Studio::Impl {
       throw HttpError{422, std::string("cannot build: ") + e.what()};
     }
     if (build_thread.joinable()) build_thread.join();
+    const size_t count = nodes.size();
     {
       std::lock_guard<std::mutex> l(build_mutex);
       build = Build{};
@@ -371,7 +372,7 @@ struct Studio::Impl {
       build.seconds = result.total_seconds;
       build.log = log.str();
     });
-    sendJson(res, {{"state", "running"}, {"nodes", build.nodes.size()}}, 202);
+    sendJson(res, {{"state", "running"}, {"nodes", count}}, 202);
   }
 
   json buildJson() {
