@@ -114,13 +114,17 @@ def decimatedTruth(truth, dst, keep):
     return dst, kept, n
 
 
-def startEval(args, truth, out):
+def startEval(args, truth, out, real=False):
     js = out + ".eval.json"
     if args.reuse and os.path.exists(js):
         return None
     log_ = open(out + ".eval.log", "w")
+    # Real models grow on their own head, whose frame is not the template's: their strands
+    # are compared in the truth's frame, through the estimated and the true pose.
+    frame = ["--truth-frame"] if real else []
     return subprocess.Popen([os.path.join(args.bin, "hairgraph-eval"), "--truth", truth,
-                             "--result", out, "--json", js], stdout=log_, stderr=subprocess.STDOUT)
+                             "--result", out, "--json", js] + frame,
+                            stdout=log_, stderr=subprocess.STDOUT)
 
 
 def finishEval(proc, out):
@@ -245,8 +249,8 @@ def main():
             truth, kept, total = decimatedTruth(os.path.join(cap, "truth"),
                                                 os.path.join(d, "truth-eval"), args.truth_strands)
             # the two scorings run side by side (each is mostly single-threaded)
-            po = startEval(args, truth, os.path.join(d, "out-default"))
-            pb = startEval(args, truth, os.path.join(d, "out-baseline"))
+            po = startEval(args, truth, os.path.join(d, "out-default"), style in REAL)
+            pb = startEval(args, truth, os.path.join(d, "out-baseline"), style in REAL)
             ours = finishEval(po, os.path.join(d, "out-default"))
             base = finishEval(pb, os.path.join(d, "out-baseline"))
         except Exception as e:  # a failed style is reported, the others still run

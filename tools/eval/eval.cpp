@@ -20,6 +20,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <random>
 #include <sstream>
 #include <unordered_map>
@@ -822,7 +823,22 @@ Report evaluate(const Options& opt) {
 
   if (truth && exists(R + "/strands.hgs")) {
     StrandReport sr;
-    const Strands guides = readStrands(R + "/strands.hgs");
+    const Strands guides_template = readStrands(R + "/strands.hgs");
+    // Template frame, or the truth's frame through the world (Options::truth_frame).
+    std::function<Strands(const Strands&)> toScored = [](const Strands& s) { return s; };
+    if (opt.truth_frame) {
+      if (!true_pose || !exists(R + "/pose.yaml"))
+        throw Error("eval: scoring in the truth frame needs truth/pose.yaml and the result's pose.yaml");
+      const Pose ours = readPose(R + "/pose.yaml"), truth_pose = *true_pose;
+      toScored = [ours, truth_pose](const Strands& s) {
+        Strands m = s;
+        for (auto& p : m.points)
+          p = truth_pose.applyInverse(ours.apply(p.cast<double>())).cast<float>();
+        return m;
+      };
+      sr.frame = "truth";
+    }
+    const Strands guides = toScored(guides_template);
     sr.guides = guides.count();
     sr.truth_strands = truth->count();
     std::string growth_path = opt.growth_mesh;
@@ -838,7 +854,7 @@ Report evaluate(const Options& opt) {
       growth = readMesh(growth_path);
       if (growth->n_vertices() == guides.count()) {
         const size_t n = std::max(truth->count(), 4 * size_t(growth->n_faces()));
-        const Strands interp = interpolateGuides(guides, *growth, n, opt.seed, true);
+        const Strands interp = toScored(interpolateGuides(guides_template, *growth, n, opt.seed, true));
         sr.interpolated = interp.count() - guides.count();
         ip = resample(interp, opt.spacing_cm);
       } else {
@@ -875,7 +891,8 @@ Report evaluate(const Options& opt) {
       for (size_t i = 0; i < guides.count(); ++i) {
         const auto& q = growth->point(growth->vertex_handle(unsigned(i)));
         const Eigen::Vector3d v(q[0], q[1], q[2]);
-        const double off = guides.size(i) ? (guides.strand(i)[0].cast<double>() - v).norm() : 1e30;
+        const double off =
+            guides_template.size(i) ? (guides_template.strand(i)[0].cast<double>() - v).norm() : 1e30;
         sr.root_offset_max_cm = std::max(sr.root_offset_max_cm, off);
       }
     }
@@ -965,7 +982,7 @@ std::string toJson(const Report& r) {
   if (r.diffuse) o << ",\n  \"diffuse\": " << json(*r.diffuse);
   if (r.strands) {
     const auto& s = *r.strands;
-    o << ",\n  \"strands\": {\"guides\": " << s.guides << ", \"truth_strands\": " << s.truth_strands
+    o << ",\n  \"strands\": {\"frame\": \"" << s.frame << "\", \"guides\": " << s.guides << ", \"truth_strands\": " << s.truth_strands
       << ", \"interpolated\": " << s.interpolated << ", \"scores\": [";
     for (size_t i = 0; i < s.scores.size(); ++i) {
       const auto& p = s.scores[i];
@@ -1048,8 +1065,9 @@ std::string toTable(const Report& r) {
   grid("diffuse", r.diffuse);
   if (r.strands) {
     const auto& s = *r.strands;
-    std::snprintf(b, sizeof b, "\nstrands: %zu guides (+%zu interpolated) vs %zu true strands\n",
-                  s.guides, s.interpolated, s.truth_strands);
+    std::snprintf(b, sizeof b,
+                  "\nstrands (%s frame): %zu guides (+%zu interpolated) vs %zu true strands\n",
+                  s.frame.c_str(), s.guides, s.interpolated, s.truth_strands);
     o << b << "  threshold        precision  recall   F1\n";
     for (const auto& p : s.scores) {
       std::snprintf(b, sizeof b, "  %4.0f mm %3.0f deg   %7.3f  %7.3f  %7.3f\n", p.th.dist_cm * 10,

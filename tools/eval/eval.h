@@ -167,6 +167,7 @@ AngleStats orient3dError(const std::vector<Eigen::Vector3f>& truth,
 
 struct StrandReport {
   size_t guides = 0, truth_strands = 0, interpolated = 0;
+  std::string frame = "template";  ///< where strands were compared: "template" or "truth"
   std::vector<PrScore> scores;
   double outside_fraction = 0;   ///< of guide length, outside the true hair volume
   DistanceStats root_distance;   ///< cm, guide roots to the true head
@@ -206,6 +207,11 @@ struct Report {
 struct Options {
   std::string truth_dir, result_dir;
   std::string growth_mesh;  ///< empty: result stages/growth.obj, else the template asset
+  /// Score strands in the truth's own frame: guides go template -> world by the result's
+  /// pose, then world -> truth frame by the true pose. For hair grown on a head other than
+  /// the template (real models), whose frame is not the template's; the default compares
+  /// in the template frame, where the exported hair lives.
+  bool truth_frame = false;
   std::vector<Threshold> thresholds = defaultThresholds();
   double spacing_cm = 0.1;
   double volume_voxel_cm = 0.5;

@@ -14,11 +14,13 @@ namespace {
 void usage() {
   std::fprintf(stderr,
                "usage: hairgraph-eval --truth DIR --result DIR [--json FILE] [--growth FILE.obj]\n"
-               "                      [--excursion CM] [--u-depth CM] [-v]\n"
+               "                      [--excursion CM] [--u-depth CM] [--truth-frame] [-v]\n"
                "  DIR of --truth: a capture's truth/ folder (or the capture, holding truth/)\n"
                "  DIR of --result: a run's --out folder (or its stages/ folder)\n"
                "  --excursion: guides leaving the true hair volume by more are counted (2 cm)\n"
-               "  --u-depth: fall and rise of a U-shaped guide (2 cm)\n");
+               "  --u-depth: fall and rise of a U-shaped guide (2 cm)\n"
+               "  --truth-frame: compare strands in the truth's frame, through both poses (hair\n"
+               "                 grown on a head other than the template: real models)\n");
 }
 }  // namespace
 
@@ -49,6 +51,7 @@ int main(int argc, char** argv) {
     else if (a == "--result") opt.result_dir = value();
     else if (a == "--json") json = value();
     else if (a == "--growth") opt.growth_mesh = value();
+    else if (a == "--truth-frame") opt.truth_frame = true;
     else if (a == "--excursion") opt.excursion_limit_cm = number();
     else if (a == "--u-depth") opt.u_depth_cm = number();
     else if (a == "-v" || a == "--verbose") opt.verbose = true;
