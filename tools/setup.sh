@@ -71,5 +71,13 @@ if [ "$run" = 1 ]; then
   graph=graphs/default.yaml
   [ -f "$graph" ] || graph=tests/graphs/pipeline.yaml
   build/bin/hairgraph run "$graph" --capture samples/bob --out out --report out/report.json
-  echo "setup: products are in out/"
+  cat <<EOT
+setup: the hair is in out/ (README.md, "What a run writes", says what opens each file):
+  out/hair.apx + out/growth_mesh.fbx   NVIDIA HairWorks (FurViewer, Unreal/Unity)
+  out/hair.tfx                         AMD TressFX
+  out/hair.usda, out/strands.ply       usdview / Blender / MeshLab
+  out/pictures/strands/NNN.png         the guides drawn over each photo: look at these first
+  out/pictures/masks/NNN.png           each view's mask over its photo
+  in a browser:  build/bin/hairgraph studio --capture samples/bob   (then open the URL it prints)
+EOT
 fi
