@@ -25,6 +25,7 @@ packages=(
   libdlib-dev libblas-dev liblapack-dev libdlib-data
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev libfmt-dev libspdlog-dev nlohmann-json3-dev libxxhash-dev libzstd-dev zlib1g-dev python3
+  libcpp-httplib-dev
 )
 
 if [ "$install" = 1 ]; then
@@ -44,6 +45,17 @@ if [ "$install" = 1 ]; then
   fi
 fi
 
+# The studio's web app: three.js (served to the page, so it works offline) and playwright-core
+# for its browser tests, from the lock file.
+web=tools/studio/web
+if [ "$install" = 1 ] && command -v npm >/dev/null; then
+  if [ ! -f $web/node_modules/.package-lock.json ] || [ $web/package-lock.json -nt $web/node_modules/.package-lock.json ]; then
+    (cd $web && npm ci --no-audit --no-fund --loglevel=error)
+  fi
+elif [ "$install" = 1 ]; then
+  echo "setup: npm not found: the studio's 3D view and browser tests need 'npm ci' in $web"
+fi
+
 jobs="$(nproc)"
 # A compiler cache, when there is one, makes rebuilds and extra checkouts cheap.
 launcher=()
@@ -59,5 +71,13 @@ if [ "$run" = 1 ]; then
   graph=graphs/default.yaml
   [ -f "$graph" ] || graph=tests/graphs/pipeline.yaml
   build/bin/hairgraph run "$graph" --capture samples/bob --out out --report out/report.json
-  echo "setup: products are in out/"
+  cat <<EOT
+setup: the hair is in out/ (README.md, "What a run writes", says what opens each file):
+  out/hair.apx + out/growth_mesh.fbx   NVIDIA HairWorks (FurViewer, Unreal/Unity)
+  out/hair.tfx                         AMD TressFX
+  out/hair.usda, out/strands.ply       usdview / Blender / MeshLab
+  out/pictures/strands/NNN.png         the guides drawn over each photo: look at these first
+  out/pictures/masks/NNN.png           each view's mask over its photo
+  in a browser:  build/bin/hairgraph studio --capture samples/bob   (then open the URL it prints)
+EOT
 fi

@@ -95,6 +95,30 @@ void dilate(VoxelMask& m, int voxels);
 /// Fraction of the strands' length (sampled every `spacing`) outside the volume.
 double fractionOutside(const Strands& s, const VoxelMask& volume, double spacing = 0.1);
 
+/// Euclidean distance from points to a voxel set: the exact distance transform of `volume`
+/// (voxel centre to the nearest filled voxel centre) on its frame padded by `reach` (world
+/// units); 0 inside, and points beyond the padded frame get at least `reach`.
+class VolumeDistance {
+ public:
+  VolumeDistance(const VoxelMask& volume, double reach);
+  double operator()(const Eigen::Vector3d& p) const;
+
+ private:
+  GridFrame frame_;
+  std::vector<float> dist_;  ///< world units, per voxel of frame_
+  double reach_ = 0;
+};
+
+/// Per strand, how far it leaves the volume: the largest distance of its points (sampled
+/// every `spacing`) to the volume, in world units (0 when it stays inside).
+std::vector<double> strandExcursions(const Strands& s, const VolumeDistance& dist,
+                                     double spacing = 0.1);
+
+/// A U-shape: the strand falls by more than `depth` from an earlier point to its lowest
+/// point and rises again by more than `depth` after it (Y up). Strands that only fall, only
+/// rise, or whose tip lifts by less than `depth` (an S-tip, a curl) are not U-shapes.
+bool isUShape(const Eigen::Vector3f* p, size_t n, double depth);
+
 struct DistanceStats {
   size_t count = 0;
   double median = 0, p90 = 0, max = 0, mean = 0;
@@ -143,9 +167,20 @@ AngleStats orient3dError(const std::vector<Eigen::Vector3f>& truth,
 
 struct StrandReport {
   size_t guides = 0, truth_strands = 0, interpolated = 0;
+  std::string frame = "template";  ///< where strands were compared: "template" or "truth"
   std::vector<PrScore> scores;
   double outside_fraction = 0;   ///< of guide length, outside the true hair volume
   DistanceStats root_distance;   ///< cm, guide roots to the true head
+  /// Per guide, its largest distance to the true hair volume (cm; 0 when it stays in).
+  DistanceStats excursion;
+  size_t guides_beyond = 0;  ///< guides whose excursion exceeds excursion_limit_cm
+  double excursion_limit_cm = 2;
+  size_t u_shapes = 0;  ///< guides that fall and rise again by more than u_depth_cm
+  double u_depth_cm = 2;
+  size_t vertices_min = 0, vertices_max = 0;  ///< vertices per guide
+  /// Largest distance of guide i's root from growth-mesh vertex i (cm); negative when the
+  /// growth mesh does not have one vertex per guide.
+  double root_offset_max_cm = -1;
 };
 struct ViewReport {
   std::string view;
@@ -155,6 +190,9 @@ struct ViewReport {
 };
 struct GridReport {
   std::optional<VolumeScore> volume;    ///< hull grid vs true hair volume
+  /// hull minus the voxels inside the posed head (grids with 'inside_head', i.e. diffuse's):
+  /// the volume the strands may actually occupy, vs true hair volume
+  std::optional<VolumeScore> hair;
   std::optional<AngleStats> outer, inside;
 };
 struct Report {
@@ -169,9 +207,16 @@ struct Report {
 struct Options {
   std::string truth_dir, result_dir;
   std::string growth_mesh;  ///< empty: result stages/growth.obj, else the template asset
+  /// Score strands in the truth's own frame: guides go template -> world by the result's
+  /// pose, then world -> truth frame by the true pose. For hair grown on a head other than
+  /// the template (real models), whose frame is not the template's; the default compares
+  /// in the template frame, where the exported hair lives.
+  bool truth_frame = false;
   std::vector<Threshold> thresholds = defaultThresholds();
   double spacing_cm = 0.1;
   double volume_voxel_cm = 0.5;
+  double excursion_limit_cm = 2;  ///< guides leaving the true volume by more are counted
+  double u_depth_cm = 2;          ///< fall and rise of a U-shape
   unsigned seed = 1;
   bool verbose = false;  ///< stage timings on stderr
 };
