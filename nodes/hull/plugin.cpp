@@ -5,6 +5,7 @@
 #include <hairgraph/image.h>
 #include <hairgraph/node.h>
 #include <hairgraph/spec.h>
+#include <hairgraph/views.h>
 
 #include <filesystem>
 
@@ -19,8 +20,9 @@ const NodeSpec& spec() {
         "centre projects onto hair in more than min_views views (count > min_views; pixels outside "
         "a view's image are not hair), followed by erode erosions and dilate dilations (OpenVDB, "
         "face neighbours). Writes grids 'hull' and 'outer' (filled with an empty 6-neighbour).";
-    n.inputs = {{"masks", port::kMask, "hair mask of every view", false, true, ""},
-                {"cameras", port::kCameras, "view cameras (default: nominal cameras)", true, false, ""}};
+    n.inputs = {
+        {"masks", port::kMask, "hair mask of every view", false, true, ""},
+        {"cameras", port::kCameras, "view cameras (default: nominal cameras)", true, false, ""}};
     n.outputs = {{"grid", port::kGrid, "grids hull, outer", false, false, ".vdb"}};
     n.params = {
         paramSpec("resolution", ParamType::Int, "90", 8, 512,
@@ -51,21 +53,9 @@ void run(NodeContext& ctx) {
   p.padding = int(prm.getInt("padding"));
   p.fill_holes = prm.getBool("fill_holes");
 
-  CameraSet cams;
-  const bool have_cams = ctx.hasInput("cameras");
-  if (have_cams) cams = readCameras(ctx.input("cameras"));
   std::vector<MaskView> views;
-  for (const auto& in : ctx.inputs("masks")) {
-    if (!in.view) throw Error("hull: mask " + in.path + " has no view");
-    cv::Mat mask = readMask(in.path);
-    Camera cam = have_cams ? cams.find(in.view->name)
-                           : Camera::nominal(in.view->name, in.view->azimuth_deg, mask.cols, mask.rows);
-    if (cam.width != mask.cols || cam.height != mask.rows)
-      throw Error("hull: mask " + in.path + " is " + std::to_string(mask.cols) + "x" +
-                  std::to_string(mask.rows) + " but camera " + cam.view + " is " +
-                  std::to_string(cam.width) + "x" + std::to_string(cam.height));
-    views.push_back({cam, mask});
-  }
+  for (auto& v : readViewMasks(ctx, "hull"))
+    views.push_back({std::move(v.camera), std::move(v.mask)});
   ctx.progress(0.1, "voting");
   HullResult h = computeHull(views, p);
   for (const auto& w : h.warnings) ctx.warn(w);
@@ -80,8 +70,9 @@ void run(NodeContext& ctx) {
   const std::string dir = ctx.pictureDir();
   std::filesystem::create_directories(dir);
   writeImage(dir + "/hull_slices.png", slicePicture(h.frame, [&](size_t i) {
-               return h.outer[i] ? cv::Vec3b(80, 220, 255) : h.hull[i] ? cv::Vec3b(60, 120, 160)
-                                                                      : cv::Vec3b(0, 0, 0);
+               return h.outer[i]  ? cv::Vec3b(80, 220, 255)
+                      : h.hull[i] ? cv::Vec3b(60, 120, 160)
+                                  : cv::Vec3b(0, 0, 0);
              }));
   writeImage(dir + "/hull_projections.png", projectionPicture(h.frame, h.hull));
   ctx.progress(1.0);
