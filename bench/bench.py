@@ -61,14 +61,17 @@ def nudge_strokes(path):
 
 
 def main():
+    global HAIRGRAPH
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--capture", default=os.path.join(ROOT, "samples", "bob"))
     ap.add_argument("--graph", default=os.path.join(ROOT, "graphs", "default.yaml"))
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--view", default="045", help="view whose strokes are changed")
+    ap.add_argument("--hairgraph", default=os.path.join(ROOT, "build", "bin", "hairgraph"), help="the hairgraph program (another build to compare)")
     ap.add_argument("--repeat", type=int, default=1, help="run the sequence N times, keep the fastest")
     ap.add_argument("--json", help="write the figures here")
     args = ap.parse_args()
+    HAIRGRAPH = args.hairgraph
 
     best = None
     for _ in range(max(1, args.repeat)):
