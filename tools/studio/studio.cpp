@@ -6,7 +6,10 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
+#include <deque>
 #include <filesystem>
+#include <future>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -65,6 +68,56 @@ void sendFile(httplib::Response& res, const std::string& path, const char* type)
   res.set_content(readFile(path), type);
   res.set_header("Cache-Control", "no-store");
 }
+
+/// One long-lived thread that every run goes through, in order. Nodes keep per-thread state
+/// that is costly to build (segment's face detector is a thread_local that takes ~0.7 s of
+/// CPU to decode): on one thread it is built by the first save and reused by the next ones,
+/// where the server's pool threads would each build their own.
+class RunThread {
+ public:
+  RunThread() : thread_([this] { loop(); }) {}
+  ~RunThread() {
+    {
+      std::lock_guard<std::mutex> l(m_);
+      stop_ = true;
+    }
+    cv_.notify_one();
+    thread_.join();
+  }
+  RunThread(const RunThread&) = delete;
+  RunThread& operator=(const RunThread&) = delete;
+
+  /// Queues `task`; the future is ready when it has run.
+  std::future<void> post(std::packaged_task<void()> task) {
+    std::future<void> f = task.get_future();
+    {
+      std::lock_guard<std::mutex> l(m_);
+      queue_.push_back(std::move(task));
+    }
+    cv_.notify_one();
+    return f;
+  }
+
+ private:
+  void loop() {
+    for (;;) {
+      std::packaged_task<void()> task;
+      {
+        std::unique_lock<std::mutex> l(m_);
+        cv_.wait(l, [this] { return stop_ || !queue_.empty(); });
+        if (queue_.empty()) return;  // stopping, nothing left
+        task = std::move(queue_.front());
+        queue_.pop_front();
+      }
+      task();
+    }
+  }
+  std::mutex m_;
+  std::condition_variable cv_;
+  std::deque<std::packaged_task<void()>> queue_;
+  bool stop_ = false;
+  std::thread thread_;
+};
 
 /// Loopback addresses: only then is the Host header checked (DNS rebinding).
 bool isLoopback(const std::string& host) {
@@ -130,8 +183,9 @@ struct Studio::Impl {
     double seconds = 0.0;
     std::string log, started;
   } build;
-  std::thread build_thread;
+  std::future<void> build_done;  ///< the background build's task
   std::chrono::steady_clock::time_point build_t0;
+  RunThread runs;  ///< last member: destroyed (joined) first, while the rest is alive
 
   explicit Impl(StudioOptions opt) : o(std::move(opt)) {
     if (o.capture.empty()) throw Error("studio: --capture is required");
@@ -149,10 +203,16 @@ struct Studio::Impl {
     if (!fs::is_regular_file(o.web + "/index.html"))
       throw Error("studio: no web app in " + o.web + " (index.html)");
     routes();
-  }
-
-  ~Impl() {
-    if (build_thread.joinable()) build_thread.join();
+    // Load the graph's plugins now, on the run thread, so that the first save does not pay
+    // for it (dlopen with RTLD_NOW of a dozen libraries). Errors show at the first run.
+    runs.post(std::packaged_task<void()>([this] {
+      try {
+        PluginRegistry plugins;
+        GraphFile g = GraphFile::parse(o.graph);
+        for (const auto& node : g.nodes) plugins.find(node.type);
+      } catch (const std::exception&) {
+      }
+    }));
   }
 
   // ---- files of a view: fixed names only ----
@@ -314,8 +374,11 @@ struct Studio::Impl {
     // Only this view's segment instance: everything else stays as the cache has it.
     RunOptions r = runOptions();
     r.only = {"segment[" + id + "]"};
+    // One instance: it runs on the run thread itself (no workers), keeping its thread state.
+    r.jobs = 1;
     std::ostringstream log;
-    RunResult result = runGraph(r, log);
+    RunResult result;
+    runs.post(std::packaged_task<void()>([&] { result = runGraph(r, log); })).get();
     json j = resultJson(result);
     j["view"] = id;
     j["strokes"] = id + ".strokes.png";
@@ -339,7 +402,6 @@ struct Studio::Impl {
     } catch (const Error& e) {
       throw HttpError{422, std::string("cannot build: ") + e.what()};
     }
-    if (build_thread.joinable()) build_thread.join();
     const size_t count = nodes.size();
     {
       std::lock_guard<std::mutex> l(build_mutex);
@@ -348,9 +410,8 @@ struct Studio::Impl {
       build.nodes = std::move(nodes);
       build_t0 = std::chrono::steady_clock::now();
     }
-    lock.release();  // the build thread owns the run lock now
-    build_thread = std::thread([this] {
-      std::unique_lock<std::mutex> run_lock(run_mutex, std::adopt_lock);
+    // The run owns the run lock until it is done.
+    build_done = runs.post(std::packaged_task<void()>([this, run_lock = std::move(lock)] {
       RunOptions r = runOptions();
       r.on_progress = [this](const std::string& id, const std::string& state, double f,
                              const std::string& msg) {
@@ -371,7 +432,7 @@ struct Studio::Impl {
       build.state = result.exit_code ? "failed" : "done";
       build.seconds = result.total_seconds;
       build.log = log.str();
-    });
+    }));
     sendJson(res, {{"state", "running"}, {"nodes", count}}, 202);
   }
 
@@ -523,7 +584,7 @@ void Studio::stop() {
 }
 
 void Studio::waitForBuild() {
-  if (impl_->build_thread.joinable()) impl_->build_thread.join();
+  if (impl_->build_done.valid()) impl_->build_done.wait();
 }
 
 const StudioOptions& Studio::options() const { return impl_->o; }
