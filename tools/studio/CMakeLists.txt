@@ -4,7 +4,7 @@
 # change the classes' layout, so they must be the library's own).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
-add_library(hairgraph_studio STATIC studio.cpp)
+add_library(hairgraph_studio STATIC studio.cpp guide.cpp)
 target_include_directories(hairgraph_studio PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(hairgraph_studio PUBLIC hairgraph_core PkgConfig::HTTPLIB)
 

@@ -16,6 +16,7 @@
 #include <sstream>
 #include <thread>
 
+#include "guide.h"
 #include "hairgraph/capture.h"
 #include "hairgraph/fs.h"
 #include "hairgraph/graph.h"
@@ -185,7 +186,9 @@ struct Studio::Impl {
   } build;
   std::future<void> build_done;  ///< the background build's task
   std::chrono::steady_clock::time_point build_t0;
-  RunThread runs;  ///< last member: destroyed (joined) first, while the rest is alive
+  std::mutex guide_mutex;
+  std::string guide;  ///< /api/guide.json, projected on first use
+  RunThread runs;     ///< last member: destroyed (joined) first, while the rest is alive
 
   explicit Impl(StudioOptions opt) : o(std::move(opt)) {
     if (o.capture.empty()) throw Error("studio: --capture is required");
@@ -204,7 +207,8 @@ struct Studio::Impl {
       throw Error("studio: no web app in " + o.web + " (index.html)");
     routes();
     // Load the graph's plugins now, on the run thread, so that the first save does not pay
-    // for it (dlopen with RTLD_NOW of a dozen libraries). Errors show at the first run.
+    // for it (dlopen with RTLD_NOW of a dozen libraries), and project the capture guide.
+    // Errors show when they are used.
     runs.post(std::packaged_task<void()>([this] {
       try {
         PluginRegistry plugins;
@@ -212,7 +216,20 @@ struct Studio::Impl {
         for (const auto& node : g.nodes) plugins.find(node.type);
       } catch (const std::exception&) {
       }
+      try {
+        guideText();  // ~0.5 s (reading the mesh): before the capture page asks
+      } catch (const std::exception&) {
+      }
     }));
+  }
+
+  /// The capture guide's JSON, projected from the template head once.
+  const std::string& guideText() {
+    std::lock_guard<std::mutex> l(guide_mutex);
+    if (guide.empty())
+      guide = guideJson(
+          projectGuide(assetDir() + "/ict/head.obj", assetDir() + "/ict/landmarks_dlib.txt"));
+    return guide;
   }
 
   // ---- files of a view: fixed names only ----
@@ -540,6 +557,9 @@ struct Studio::Impl {
     s.Get("/api/build", guarded([this](const auto&, auto& res) { sendJson(res, buildJson()); }));
     s.Get("/api/strands",
           guarded([this](const auto&, auto& res) { sendJson(res, strandsJson()); }));
+    s.Get("/api/guide.json", guarded([this](const auto&, auto& res) {
+            res.set_content(guideText(), "application/json");
+          }));
     s.Get("/api/head.obj", guarded([](const auto&, auto& res) {
             sendFile(res, assetDir() + "/ict/head.obj", "text/plain");
           }));

@@ -18,6 +18,8 @@
 /// GET  /api/build                   its per-instance progress and result
 /// GET  /api/strands                 the exported guides as JSON polylines (template frame, cm)
 /// GET  /api/head.obj                the template head the guides sit on
+/// GET  /api/guide.json              the capture guide's outlines: that head seen from each
+///                                   azimuth (guide.h)
 /// ```
 #pragma once
 

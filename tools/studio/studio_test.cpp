@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <stdlib.h>
 
+#include <array>
 #include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -12,6 +13,8 @@
 #include <thread>
 
 #include "hairgraph/fs.h"
+#include "hairgraph/graph.h"
+#include "hairgraph/mesh.h"
 #include "hairgraph/paths.h"
 #include "studio.h"
 
@@ -301,6 +304,48 @@ TEST_F(StudioApi, BuildRunsTheWholeGraphWithProgress) {
   ASSERT_TRUE(h);
   EXPECT_EQ(h->status, 200);
   EXPECT_NE(h->body.find("\nv "), std::string::npos);
+}
+
+TEST_F(StudioApi, GuideIsTheTemplateHeadSeenFromEachAzimuth) {
+  auto r = cli->Get("/api/guide.json");
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 200) << r->body;
+  auto g = json::parse(r->body);
+  ASSERT_EQ(g["views"].size(), 8u);
+  // The mesh's own extents: the outlines must reach them (orthographic, camera.h's frame).
+  TriMesh head = readMesh(assetDir() + "/ict/head.obj");
+  double lo[3] = {1e9, 1e9, 1e9}, hi[3] = {-1e9, -1e9, -1e9};
+  for (auto v : head.vertices())
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = std::min(lo[k], head.point(v)[k]);
+      hi[k] = std::max(hi[k], head.point(v)[k]);
+    }
+  EXPECT_NEAR(g["bottom"].get<double>(), hi[1] - lo[1], 0.02);
+  EXPECT_GT(g["chin"].get<double>(), 15.0);  // crown to chin of an adult head
+  EXPECT_LT(g["chin"].get<double>(), 30.0);
+  std::map<int, std::array<double, 4>> range;  // azimuth -> min u, max u, min v, max v
+  for (const auto& v : g["views"]) {
+    const auto& o = v["outline"];
+    ASSERT_GE(o.size(), 40u);
+    std::array<double, 4> b = {1e9, -1e9, 1e9, -1e9};
+    for (size_t i = 0; i + 1 < o.size(); i += 2) {
+      b[0] = std::min(b[0], o[i].get<double>()), b[1] = std::max(b[1], o[i].get<double>());
+      b[2] = std::min(b[2], o[i + 1].get<double>()), b[3] = std::max(b[3], o[i + 1].get<double>());
+    }
+    int az = v["azimuth"];
+    range[az] = b;
+    EXPECT_NEAR(b[2], 0.0, 0.1) << az;  // v counts down from the head's top
+    EXPECT_NEAR(b[3], hi[1] - lo[1], 0.1) << az;
+    EXPECT_EQ(v["features"].empty(), !(az == 0 || az == 45 || az == 315)) << az;
+  }
+  const double px = 0.1;  // the outline is traced on a 0.05 cm raster, simplified to 1 px
+  EXPECT_NEAR(range[0][0], lo[0], px);  // front: the head's width
+  EXPECT_NEAR(range[0][1], hi[0], px);
+  // Left side (90): the face (+Z) points to the image's left, the back of the head right.
+  EXPECT_NEAR(range[90][0], -hi[2], px);
+  EXPECT_NEAR(range[90][1], -lo[2], px);
+  EXPECT_NEAR(range[270][0], lo[2], px);  // the mirror view
+  EXPECT_NEAR(range[270][1], hi[2], px);
 }
 
 }  // namespace

@@ -14,6 +14,7 @@ export const api = {
   startBuild: () =>
       fetch('/api/build', {method: 'POST', headers: {'X-Hairgraph-Studio': '1'}}).then(answer),
   strands: () => fetch('/api/strands').then(answer),
+  guide: () => fetch('/api/guide.json').then(answer),
   putStrokes: (view, blob) => fetch(`/api/views/${view}/strokes`, {
                                 method: 'PUT',
                                 body: blob,

@@ -1,8 +1,8 @@
-// The capture guide (phone): the camera picture with, for the chosen view, a template head
-// outline turned to that azimuth and a line for the top of the hair; "take photo" uploads
-// the frame as NNN.jpg. Views still missing are marked. Without getUserMedia (a page on
-// http:// from another machine is not a secure context), the phone's own camera app is used
-// through a file input.
+// The capture guide (phone): the camera picture with, for the chosen view, the template head
+// (assets/ict/head.obj) as the server projects it for that azimuth, and a line for the top of
+// the hair; "take photo" uploads the frame as NNN.jpg. Views still missing are marked.
+// Without getUserMedia (a page on http:// from another machine is not a secure context), the
+// phone's own camera app is used through a file input.
 import {api} from './api.js';
 
 const $ = (id) => document.getElementById(id);
@@ -16,105 +16,71 @@ const NAMES = {
   270: 'right side: the camera at the subject’s right',
   315: 'front-right: the camera at the subject’s right-front',
 };
-// Guide layout, as fractions of the frame height.
-export const HAIR_TOP = 0.16;
-const HEAD_TOP = 0.22;
-const HEAD_HEIGHT = 0.46;  // crown to chin
+// Guide layout, as fractions of the frame height: the head's top (where the hair-top line
+// goes) and the crown-to-chin height.
+export const HEAD_TOP = 0.16;
+const HEAD_HEIGHT = 0.46;
 
 const state = {
   views: [],
   view: '000',
   facing: 'environment',
-  stream: null
+  stream: null,
+  guide: null,  // /api/guide.json: the template head seen from each azimuth
+  drawn: null   // the outline last drawn, in canvas pixels (for tests)
 };
 window.captureGuide = state;
 
+/** Canvas pixels of a guide polyline (u, v in cm: u to the right, v down from the crown). */
+export function placeGuide(flat, w, h, chin) {
+  const scale = (HEAD_HEIGHT * h) / chin;
+  const pts = [];
+  for (let i = 0; i + 1 < flat.length; i += 2)
+    pts.push([w / 2 + flat[i] * scale, HEAD_TOP * h + flat[i + 1] * scale]);
+  return pts;
+}
+
+function polyline(ctx, pts, closed) {
+  ctx.beginPath();
+  pts.forEach(([x, y], i) => (i ? ctx.lineTo(x, y) : ctx.moveTo(x, y)));
+  if (closed) ctx.closePath();
+  ctx.stroke();
+}
+
 /**
- * Draws the template head at azimuth `deg` (0 front, 90 the subject's left side, as the
- * capture convention: at 90 the face points to the image's left) and the hair-top line.
+ * Draws the template head as the server projected it for azimuth `deg` (0 front, 90 the
+ * subject's left side: the face points to the image's left), and the hair-top line at
+ * the head's top. Returns the outline in canvas pixels (empty without guide data).
  */
-export function drawGuide(ctx, w, h, deg) {
-  const a = (deg * Math.PI) / 180;
-  const s = Math.sin(a);
-  const c = Math.cos(a);
-  const face = -s;  // image-x direction the face points to
-  const hh = HEAD_HEIGHT * h;
-  const cx = w / 2;
-  const cy = HEAD_TOP * h + 0.42 * hh;
-  const rx = hh * (0.33 + 0.07 * Math.abs(s));
-  const ry = 0.42 * hh;
+export function drawGuide(ctx, w, h, deg, guide) {
   ctx.clearRect(0, 0, w, h);
   ctx.lineWidth = Math.max(2, h / 250);
   ctx.lineCap = 'round';
   ctx.lineJoin = 'round';
 
-  // Hair-top line.
   ctx.strokeStyle = 'rgba(255, 220, 0, 0.95)';
   ctx.setLineDash([h / 60, h / 90]);
   ctx.beginPath();
-  ctx.moveTo(w * 0.12, HAIR_TOP * h);
-  ctx.lineTo(w * 0.88, HAIR_TOP * h);
+  ctx.moveTo(w * 0.12, HEAD_TOP * h);
+  ctx.lineTo(w * 0.88, HEAD_TOP * h);
   ctx.stroke();
   ctx.setLineDash([]);
   ctx.fillStyle = 'rgba(255, 220, 0, 0.95)';
   ctx.font = `${Math.round(h / 40)}px system-ui, sans-serif`;
-  ctx.fillText('top of the hair', w * 0.12, HAIR_TOP * h - h / 100);
+  ctx.fillText('top of the hair', w * 0.12, HEAD_TOP * h - h / 100);
 
-  ctx.strokeStyle = 'rgba(255, 255, 255, 0.9)';
-  // Skull, open below where the jaw meets it (the back of the head reaches lower).
-  const chinY = HEAD_TOP * h + hh;
-  const chinX = cx + face * rx * 0.45 * Math.abs(s) ** 0.7;
-  ctx.beginPath();
-  if (c > -0.3) {
-    const front = Math.asin(0.35);
-    const back = front + 0.55 * Math.abs(s);
-    const tR = face < 0 ? back : front;
-    const tL = Math.PI - (face < 0 ? front : back);
-    ctx.ellipse(cx, cy, rx, ry, 0, tL, 2 * Math.PI + tR);
-    // Jaw and chin, toward the side the face points to.
-    const [lx, ly] = [cx + rx * Math.cos(tL), cy + ry * Math.sin(tL)];
-    const [rxp, ryp] = [cx + rx * Math.cos(tR), cy + ry * Math.sin(tR)];
-    ctx.moveTo(lx, ly);
-    ctx.quadraticCurveTo(lx + (chinX - lx) * 0.15, chinY - 0.04 * hh, chinX, chinY);
-    ctx.quadraticCurveTo(rxp + (chinX - rxp) * 0.15, chinY - 0.04 * hh, rxp, ryp);
-  } else {
-    ctx.ellipse(cx, cy, rx, ry, 0, 0, 2 * Math.PI);
+  const view = guide?.views.find((v) => v.azimuth === deg);
+  let outline = [];
+  if (view) {
+    ctx.strokeStyle = 'rgba(255, 255, 255, 0.9)';
+    outline = placeGuide(view.outline, w, h, guide.chin);
+    polyline(ctx, outline, true);
+    ctx.lineWidth = Math.max(1, h / 400);
+    for (const f of view.features) polyline(ctx, placeGuide(f, w, h, guide.chin), false);
   }
-  ctx.stroke();
-  // Features of the visible face: eye line, nose.
-  if (c > -0.05) {
-    const eyeY = cy + 0.12 * hh;
-    const mid = cx + face * rx * s * s * 0.6 + face * rx * Math.abs(s) * 0.2;
-    ctx.beginPath();
-    for (const side of [-1, 1]) {
-      const ex = mid + side * rx * 0.38 * c;
-      ctx.moveTo(ex - rx * 0.12 * c, eyeY);
-      ctx.lineTo(ex + rx * 0.12 * c, eyeY);
-    }
-    const noseX = cx + face * (rx * Math.abs(s) * 1.05);
-    ctx.moveTo(cx + face * rx * Math.abs(s) * 0.85, eyeY + 0.02 * hh);
-    ctx.lineTo(noseX + face * 0.04 * hh * Math.abs(s), eyeY + 0.16 * hh);
-    ctx.lineTo(cx + face * rx * Math.abs(s) * 0.8, eyeY + 0.19 * hh);
-    ctx.stroke();
-  }
-  // The ear on the camera's side (sides and diagonals).
-  if (Math.abs(s) > 0.3) {
-    const earX = cx - face * rx * (0.75 * c + 0.1);
-    ctx.beginPath();
-    ctx.ellipse(earX, cy + 0.12 * hh, rx * 0.12, 0.1 * hh, 0, 0, 2 * Math.PI);
-    ctx.stroke();
-  }
-  // Neck.
-  ctx.beginPath();
-  const nx = c < -0.3 ? cx : chinX - face * rx * 0.35;
-  ctx.moveTo(nx - rx * 0.45, chinY - 0.05 * hh);
-  ctx.lineTo(nx - rx * 0.5, chinY + 0.2 * hh);
-  ctx.moveTo(nx + rx * 0.45, chinY - 0.05 * hh);
-  ctx.lineTo(nx + rx * 0.5, chinY + 0.2 * hh);
-  ctx.stroke();
-  // Label.
   ctx.fillStyle = 'rgba(255, 255, 255, 0.95)';
   ctx.fillText(`${String(deg).padStart(3, '0')}°`, w * 0.04, h * 0.96);
+  return outline;
 }
 
 async function refresh() {
@@ -153,7 +119,12 @@ function redrawGuide() {
   const h = v.videoHeight || 960;
   g.width = w;
   g.height = h;
-  drawGuide(g.getContext('2d'), w, h, Number(state.view));
+  state.drawn = {
+    view: state.view,
+    width: w,
+    height: h,
+    outline: drawGuide(g.getContext('2d'), w, h, Number(state.view), state.guide)
+  };
 }
 
 async function startCamera() {
@@ -251,6 +222,12 @@ $('switch').addEventListener('click', () => {
   startCamera();
 });
 window.addEventListener('resize', redrawGuide);
+try {
+  state.guide = await api.guide();
+} catch (e) {
+  $('status').textContent = `no head outline: ${e.message}`;
+  $('status').className = 'error';
+}
 const cap = await refresh();
 select(cap.missing[0] || '000');
 await startCamera();

@@ -220,6 +220,31 @@ test('capture guide: fake camera, template outline, upload NNN.jpg, missing view
   const { page, errors } = await newPage(studio.url + '/capture.html');
   await page.waitForFunction(() => window.captureReady === true && window.captureGuide.cameraReady, null, { timeout: 30_000 });
   assert.match(await page.textContent('#missing'), /missing: 000 045 090 135 180 225 270 315/);
+  // The outline drawn is the server's projection of the template head (guide.json), scaled
+  // crown to chin to 0.46 of the frame with the head's top on the hair-top line (0.16).
+  const served = await (await fetch(studio.url + '/api/guide.json')).json();
+  const checkOutline = async (view) => {
+    const drawn = await page.evaluate(() => window.captureGuide.drawn);
+    assert.equal(drawn.view, view);
+    const flat = served.views.find((v) => v.azimuth === Number(view)).outline;
+    const scale = (0.46 * drawn.height) / served.chin;
+    const want = [];
+    for (let i = 0; i < flat.length; i += 2)
+      want.push([drawn.width / 2 + flat[i] * scale, 0.16 * drawn.height + flat[i + 1] * scale]);
+    assert.equal(drawn.outline.length, want.length);
+    drawn.outline.forEach((p, i) => {
+      assert.ok(Math.hypot(p[0] - want[i][0], p[1] - want[i][1]) < 1e-6, `${view} point ${i}`);
+    });
+    assert.ok(Math.abs(Math.min(...want.map((p) => p[1])) - 0.16 * drawn.height) < 1, 'top on the line');
+    // The guide canvas is painted along the outline.
+    const alpha = await page.evaluate((pts) => {
+      const ctx = document.getElementById('guide').getContext('2d');
+      return pts.map(([x, y]) => ctx.getImageData(Math.floor(x), Math.floor(y), 1, 1).data[3]);
+    }, want);
+    assert.ok(alpha.filter((a) => a > 0).length >= 0.9 * alpha.length, `${view}: the outline is drawn`);
+    return { want, width: drawn.width };
+  };
+  const front = await checkOutline('000');
   await page.screenshot({ path: path.join(shots, 'capture-000.png') });
   await page.click('#shoot');
   await page.waitForFunction(
@@ -233,6 +258,13 @@ test('capture guide: fake camera, template outline, upload NNN.jpg, missing view
   assert.equal(await page.evaluate(() => window.captureGuide.view), '045', 'moves on to the next missing view');
   assert.equal(await page.$eval('#view-buttons button[data-view="000"]', (b) => b.classList.contains('done')), true);
   await page.click('#view-buttons button[data-view="090"]');
+  const side = await checkOutline('090');
+  // At 090 the face points to the image's left: the outline reaches further left of the
+  // centre than right, where the front view is about symmetric.
+  const reach = ({ want, width }) => [width / 2 - Math.min(...want.map((p) => p[0])),
+    Math.max(...want.map((p) => p[0])) - width / 2];
+  assert.ok(reach(side)[0] > reach(side)[1] * 1.2, `090 reach ${reach(side)}`);
+  assert.ok(Math.abs(reach(front)[0] - reach(front)[1]) < 0.05 * reach(front)[1], `000 reach ${reach(front)}`);
   await page.screenshot({ path: path.join(shots, 'capture-090.png') });
   assert.deepEqual(fs.readdirSync(capture).sort(), ['000.jpg']);
   // A view whose photo is there in another format: the page shows the server's error and
