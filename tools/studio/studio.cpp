@@ -207,8 +207,7 @@ struct Studio::Impl {
       throw Error("studio: no web app in " + o.web + " (index.html)");
     routes();
     // Load the graph's plugins now, on the run thread, so that the first save does not pay
-    // for it (dlopen with RTLD_NOW of a dozen libraries), and project the capture guide.
-    // Errors show when they are used.
+    // for it (dlopen with RTLD_NOW of a dozen libraries). Errors show at the first run.
     runs.post(std::packaged_task<void()>([this] {
       try {
         PluginRegistry plugins;
@@ -216,14 +215,11 @@ struct Studio::Impl {
         for (const auto& node : g.nodes) plugins.find(node.type);
       } catch (const std::exception&) {
       }
-      try {
-        guideText();  // ~0.5 s (reading the mesh): before the capture page asks
-      } catch (const std::exception&) {
-      }
     }));
   }
 
-  /// The capture guide's JSON, projected from the template head once.
+  /// The capture guide's JSON, projected from the template head on first use (about a
+  /// second, mostly reading the mesh; the stroke editor never needs it).
   const std::string& guideText() {
     std::lock_guard<std::mutex> l(guide_mutex);
     if (guide.empty())
@@ -428,7 +424,7 @@ struct Studio::Impl {
       build_t0 = std::chrono::steady_clock::now();
     }
     // The run owns the run lock until it is done.
-    build_done = runs.post(std::packaged_task<void()>([this, run_lock = std::move(lock)] {
+    build_done = runs.post(std::packaged_task<void()>([this, run_lock = std::move(lock)]() mutable {
       RunOptions r = runOptions();
       r.on_progress = [this](const std::string& id, const std::string& state, double f,
                              const std::string& msg) {
@@ -444,6 +440,8 @@ struct Studio::Impl {
         log << "error: " << e.what() << "\n";
         result.exit_code = 2;
       }
+      // Free for saves before "done" shows: a client seeing it may save at once.
+      run_lock.unlock();
       std::lock_guard<std::mutex> l(build_mutex);
       build.exit_code = result.exit_code;
       build.state = result.exit_code ? "failed" : "done";
