@@ -2,5 +2,6 @@ find_package(dlib REQUIRED)
 hairgraph_add_node(NAME segment
                    SOURCES segment.cpp
                    PLUGIN plugin.cpp
-                   TESTS segment_test.cpp
+                   TESTS segment_test.cpp segment_plugin_test.cpp
                    LIBS dlib::dlib yaml-cpp)
+add_dependencies(segment_test hairgraph_node_segment)  # the plugin test loads the plugin

@@ -117,7 +117,8 @@ void run(NodeContext& ctx) {
     warnings = r.warnings;
     mask = r.mask;
   }
-  for (const auto& w : checkMask(mask, who)) warnings.push_back(w);
+  const std::string what = ctx.hasInput("mask") ? who + " (mask " + ctx.input("mask") + ")" : who;
+  for (const auto& w : checkMask(mask, what)) warnings.push_back(w);
   for (const auto& w : warnings) ctx.warn(w);
 
   const cv::Mat adjusted = applyBrightness(photo, parseBrightness(p.getString("brightness")));
@@ -128,7 +129,7 @@ void run(NodeContext& ctx) {
   ctx.progress(1.0);
 }
 
-const NodeDescriptor kDescriptor{kAbiVersion, "segment", 2, &spec, &run};
+const NodeDescriptor kDescriptor{kAbiVersion, "segment", 3, &spec, &run};
 
 }  // namespace
 

@@ -16,6 +16,16 @@ namespace hairgraph {
 
 namespace detail {
 
+// Coverage refinement (tuned on the synthetic short, bob and long captures, see README).
+constexpr double kCoverageBlur = 1.0;          ///< colour smoothing (px): strands are sub-pixel
+constexpr int kCoverageCore = 6;               ///< samples lie this far inside / outside the mask
+constexpr int kCoverageBand = 8;               ///< pixels this close to the boundary are settled
+constexpr double kCoverageSigma = 8.0;         ///< neighbourhood of the colour samples (px)
+constexpr float kCoverageMinContrast = 1e-3f;  ///< squared linear RGB distance hair-background
+constexpr int kCoveragePasses = 2;
+/// Detail energy (mean |grey - blur|) that skin and plain clothes stay under.
+constexpr double kMaxSmoothDetail = 2.0;
+
 /// dlib's detector is not const-callable; one per thread, built once (it deserialises ~0.1 s).
 dlib::frontal_face_detector& faceDetector() {
   thread_local dlib::frontal_face_detector detector = dlib::get_frontal_face_detector();
@@ -187,9 +197,72 @@ void grabCutCoarseToFine(const cv::Mat& bgr, cv::Mat& labels, int iterations) {
   cv::grabCut(bgr, labels, cv::Rect(), bgd_model, fgd_model, 1, cv::GC_EVAL_FREEZE_MODEL);
 }
 
+/// Normalised convolution: the Gaussian-weighted mean of `img` over the pixels of `weight`
+/// (CV_32F 0/1). `have` receives the weight mass (near 0 where no such pixel is close).
+cv::Mat weightedMean(const cv::Mat& img, const cv::Mat& weight, double sigma, cv::Mat& have) {
+  cv::Mat num, w3;
+  cv::Mat ch[3] = {weight, weight, weight};
+  cv::merge(ch, 3, w3);
+  cv::GaussianBlur(img.mul(w3), num, cv::Size(0, 0), sigma);
+  cv::GaussianBlur(weight, have, cv::Size(0, 0), sigma);
+  cv::Mat den, d3;
+  cv::max(have, 1e-6f, den);
+  cv::Mat dc[3] = {den, den, den};
+  cv::merge(dc, 3, d3);
+  return num / d3;
+}
+
 }  // namespace detail
 
 using namespace detail;
+
+/// Drops the mask's boundary pixels that are less than half hair: each pixel's (slightly
+/// blurred, linear) colour is a mix of the hair colour and the colour behind it, both taken
+/// from nearby pixels well inside / outside the mask, and the truth's rule counts a pixel as
+/// hair when at least half of it is covered. GrabCut's smoothness gives the hair the sparse
+/// strands (and strand shadows) next to it. Only removes: adding pixels took shadowed skin
+/// beside the hair (measured on the synthetic short, bob and long captures, see README).
+cv::Mat refineByCoverage(const cv::Mat& bgr, const cv::Mat& mask, const cv::Mat& keep,
+                         cv::Mat* alpha_out) {
+  cv::Mat lut(1, 256, CV_32F);
+  for (int i = 0; i < 256; ++i) lut.at<float>(i) = float(std::pow(i / 255.0, 2.2));
+  cv::Mat lin, smooth;
+  cv::LUT(bgr, lut, lin);  // to linear light, where colours mix linearly
+  cv::GaussianBlur(lin, smooth, cv::Size(0, 0), kCoverageBlur);
+  const cv::Mat kcore = cv::getStructuringElement(
+      cv::MORPH_ELLIPSE, cv::Size(2 * kCoverageCore + 1, 2 * kCoverageCore + 1));
+  const cv::Mat kband = cv::getStructuringElement(
+      cv::MORPH_ELLIPSE, cv::Size(2 * kCoverageBand + 1, 2 * kCoverageBand + 1));
+  cv::Mat out = mask >= 128;
+  cv::Mat alpha(bgr.size(), CV_32F, cv::Scalar(-1));
+  for (int pass = 0; pass < kCoveragePasses; ++pass) {
+    cv::Mat in_core, out_core, wf, wb, have_f, have_b, inner;
+    cv::erode(out, in_core, kcore);
+    cv::erode(~out, out_core, kcore);
+    in_core.convertTo(wf, CV_32F, 1.0 / 255);
+    out_core.convertTo(wb, CV_32F, 1.0 / 255);
+    const cv::Mat F = weightedMean(smooth, wf, kCoverageSigma, have_f);
+    const cv::Mat B = weightedMean(smooth, wb, kCoverageSigma, have_b);
+    cv::erode(out, inner, kband);
+    cv::Mat next = out.clone();
+    for (int y = 0; y < bgr.rows; ++y)
+      for (int x = 0; x < bgr.cols; ++x) {
+        if (!out.at<uint8_t>(y, x) || inner.at<uint8_t>(y, x)) continue;
+        if (have_f.at<float>(y, x) < 0.02f || have_b.at<float>(y, x) < 0.02f) continue;
+        const cv::Vec3f f = F.at<cv::Vec3f>(y, x), b = B.at<cv::Vec3f>(y, x);
+        const cv::Vec3f fb = f - b;
+        const float n2 = fb.dot(fb);
+        if (n2 < kCoverageMinContrast) continue;  // hair and background alike: keep GrabCut's
+        const float a = (smooth.at<cv::Vec3f>(y, x) - b).dot(fb) / n2;
+        alpha.at<float>(y, x) = a;
+        if (a < 0.5f) next.at<uint8_t>(y, x) = 0;
+      }
+    out = next;
+  }
+  if (!keep.empty()) out.setTo(255, keep & (mask >= 128));
+  if (alpha_out) *alpha_out = alpha;
+  return out;
+}
 
 Brightness parseBrightness(const std::string& name) {
   if (name == "none") return Brightness::None;
@@ -457,6 +530,12 @@ cv::Mat autoTrimap(const cv::Mat& bgr, bool* face_found, cv::Rect* face_out, cv:
     cv::Mat tmp(1, int(inside.size()), CV_8U, inside.data()), dst;
     otsu = cv::threshold(tmp, dst, 0, 255, cv::THRESH_BINARY | cv::THRESH_OTSU);
   }
+  // Where hair fills the silhouette (back views of long hair) Otsu splits the hair itself;
+  // skin and plain clothes stay under this absolute detail level.
+  // (mean absolute detail 2 grey levels: skin and clothes of the synthetic captures stay
+  // under 1, even smooth long hair is at 5-10)
+  const double cap = (std::log(kMaxSmoothDetail + 0.25) - lo) * 255.0 / std::max(1e-6, hi - lo);
+  otsu = std::min(otsu, cap);
   cv::Mat textured = (loge8 > otsu) & sil;
   if (support) {
     // Hair is textured up to its edges; smooth regions GrabCut adds by colour (a neck in the
@@ -503,7 +582,10 @@ cv::Mat autoTrimap(const cv::Mat& bgr, bool* face_found, cv::Rect* face_out, cv:
         uint8_t& t = trimap.at<uint8_t>(y, x);
         if (t == cv::GC_BGD) continue;
         const float d = skin.empty() ? 1e9f : skin.distance(lab.at<cv::Vec3f>(y, x));
-        if (inner.contains(cv::Point(x, y))) t = d < 3.0f ? cv::GC_BGD : cv::GC_PR_BGD;
+        // Textured pixels keep an open label: a lock beside the cheek of a turned face lies
+        // inside the face box and its brown is close to skin.
+        if (inner.contains(cv::Point(x, y)))
+          t = d < 3.0f && !textured.at<uint8_t>(y, x) ? cv::GC_BGD : cv::GC_PR_BGD;
       }
     for (int y = std::min(H, face.br().y + face.height); y < H; ++y)
       for (int x = 0; x < W; ++x)
@@ -580,6 +662,8 @@ SegmentResult segmentHair(const cv::Mat& bgr, const StrokeLabels& labels,
     cv::Mat drop = mask & ~support & (trimap != cv::GC_FGD);
     mask &= ~drop;
   }
+  // GrabCut's smoothness gives the hair the sparse strands and strand shadows next to it.
+  mask = refineByCoverage(bgr, mask, trimap == cv::GC_FGD);
   // Specks far from the hair are GrabCut noise; hair's own holes stay.
   mask = keepLargeComponents(mask, 0.02);
   res.mask = mask;

@@ -83,6 +83,13 @@ cv::Mat autoTrimap(const cv::Mat& bgr, bool* face_found = nullptr, cv::Rect* fac
 SegmentResult segmentHair(const cv::Mat& bgr, const StrokeLabels& labels,
                           const SegmentOptions& options);
 
+/// Drops the mask's boundary pixels (8 px band) that are less than half hair by their colour
+/// between the local hair and background colours (linear light). `keep` (may be empty): the
+/// user's definite hair, never dropped. `alpha` (optional) receives the coverage estimate
+/// (-1 where none was made).
+cv::Mat refineByCoverage(const cv::Mat& bgr, const cv::Mat& mask, const cv::Mat& keep,
+                         cv::Mat* alpha = nullptr);
+
 /// Sanity of a final mask: throws Error if (almost) everything is hair, returns warnings
 /// for no hair or suspiciously much hair. `what` names the view / file.
 std::vector<std::string> checkMask(const cv::Mat& mask, const std::string& what);

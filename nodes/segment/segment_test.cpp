@@ -7,6 +7,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -49,6 +50,16 @@ Scene makeScene(cv::Vec3b hair_colour = {30, 45, 70}) {
   }
   hair_img.copyTo(s.photo, s.hair);
   return s;
+}
+
+/// For people: the photo dimmed, missed hair (false negatives) blue, extra hair (false
+/// positives) red, agreed hair green.
+cv::Mat errorPicture(const cv::Mat& photo, const cv::Mat& mask, const cv::Mat& truth) {
+  cv::Mat out = photo / 3;
+  out.setTo(cv::Scalar(0, 160, 0), (mask >= 128) & (truth >= 128));
+  out.setTo(cv::Scalar(255, 60, 0), (mask < 128) & (truth >= 128));
+  out.setTo(cv::Scalar(0, 0, 255), (mask >= 128) & (truth < 128));
+  return out;
 }
 
 cv::Mat jpegRoundTrip(const cv::Mat& img, int quality) {
@@ -222,6 +233,13 @@ TEST(Segment, SyntheticCaptureAgainstTruth) {
   const char* pictures = std::getenv("HAIRGRAPH_SEGMENT_PICTURES");
   double worst_strokes = 1, worst_auto = 1, sum_s = 0, sum_a = 0;
   int n = 0;
+  std::map<std::string, std::pair<double, double>> per_view;  // view -> (no strokes, strokes)
+  const std::map<std::string, double> kFloorAuto = {{"000", 0.91}, {"045", 0.88}, {"090", 0.93},
+                                                    {"135", 0.96}, {"180", 0.91}, {"225", 0.95},
+                                                    {"270", 0.95}, {"315", 0.94}};
+  const std::map<std::string, double> kFloorStrokes = {{"000", 0.92}, {"045", 0.88}, {"090", 0.94},
+                                                       {"135", 0.96}, {"180", 0.91}, {"225", 0.95},
+                                                       {"270", 0.95}, {"315", 0.94}};
   for (const char* view : {"000", "045", "090", "135", "180", "225", "270", "315"}) {
     const std::string photo_path = dir + "/" + view + ".jpg";
     if (!fs::exists(photo_path)) continue;
@@ -234,13 +252,25 @@ TEST(Segment, SyntheticCaptureAgainstTruth) {
     const double iou_a = maskIoU(a.mask, truth);
     double iou_s = iou_a;
     StrokeLabels labels;
+    cv::Mat stroked = a.mask;
     const std::string strokes = dir + "/" + view + ".strokes.png";
     if (fs::exists(strokes)) {
       labels = resizeLabels(classifyStrokes(readImage(strokes), cv::Mat(), 100), photo.size());
-      iou_s = maskIoU(segmentHair(photo, labels, opt).mask, truth);
+      stroked = segmentHair(photo, labels, opt).mask;
+      iou_s = maskIoU(stroked, truth);
     }
-    std::cout << view << ": IoU no strokes " << iou_a << " (face " << (a.face_found ? "yes" : "no")
-              << "), strokes " << iou_s << "\n";
+    // Missed / extra hair in % of the true hair area: which way a view goes wrong.
+    auto errors = [&](const cv::Mat& m) {
+      const double t = std::max(1, cv::countNonZero(truth >= 128)) / 100.0;
+      char buf[64];
+      std::snprintf(buf, sizeof buf, " (missed %.1f %%, extra %.1f %%)",
+                    cv::countNonZero((m < 128) & (truth >= 128)) / t,
+                    cv::countNonZero((m >= 128) & (truth < 128)) / t);
+      return std::string(buf);
+    };
+    std::cout << view << ": IoU no strokes " << iou_a << errors(a.mask) << " (face "
+              << (a.face_found ? "yes" : "no") << "), strokes " << iou_s << errors(stroked) << "\n";
+    per_view[view] = {iou_a, iou_s};
     worst_auto = std::min(worst_auto, iou_a);
     worst_strokes = std::min(worst_strokes, iou_s);
     sum_a += iou_a;
@@ -249,6 +279,10 @@ TEST(Segment, SyntheticCaptureAgainstTruth) {
     if (pictures) {
       fs::create_directories(pictures);
       writeImage(std::string(pictures) + "/" + view + "_auto.png", overlayPicture(photo, a.mask, {}));
+      writeImage(std::string(pictures) + "/" + view + "_auto_err.png",
+                 errorPicture(photo, a.mask, truth));
+      writeImage(std::string(pictures) + "/" + view + "_strokes_err.png",
+                 errorPicture(photo, stroked, truth));
       cv::Mat tri = a.trimap * 80;
       writeImage(std::string(pictures) + "/" + view + "_trimap.png", tri);
     }
@@ -257,8 +291,12 @@ TEST(Segment, SyntheticCaptureAgainstTruth) {
   std::cout << "mean IoU: no strokes " << sum_a / n << ", strokes " << sum_s / n << "\n";
   std::cout << "worst view: no strokes " << worst_auto << ", strokes " << worst_strokes
             << " (targets 0.85 / 0.95)\n";
-  // What the method reaches today on the bob capture (see README): the mean, not every view.
-  EXPECT_GE(sum_a / n, 0.85);
-  EXPECT_GE(sum_s / n, 0.85);
-  EXPECT_GE(worst_auto, 0.7);
+  if (std::getenv("HAIRGRAPH_CAPTURE")) return;  // another capture: figures only
+  // The bundled sample: every view's floor, 0.01 under what it measures (README's table).
+  for (const auto& [view, iou] : per_view) {
+    EXPECT_GE(iou.first, kFloorAuto.at(view)) << "view " << view << " without strokes";
+    EXPECT_GE(iou.second, kFloorStrokes.at(view)) << "view " << view << " with its strokes";
+  }
+  EXPECT_GE(sum_a / n, 0.93);
+  EXPECT_GE(sum_s / n, 0.94);
 }
