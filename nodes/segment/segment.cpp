@@ -20,7 +20,7 @@ namespace detail {
 constexpr double kCoverageBlur = 1.0;          ///< colour smoothing (px): strands are sub-pixel
 constexpr int kCoverageCore = 6;               ///< samples lie this far inside / outside the mask
 constexpr int kCoverageBand = 8;               ///< pixels this close to the boundary are settled
-constexpr double kCoverageSigma = 8.0;         ///< neighbourhood of the colour samples (px)
+constexpr int kCoverageRadius = 14;            ///< neighbourhood of the colour samples (px)
 constexpr float kCoverageMinContrast = 1e-3f;  ///< squared linear RGB distance hair-background
 constexpr int kCoveragePasses = 2;
 /// Detail energy (mean |grey - blur|) that skin and plain clothes stay under.
@@ -197,15 +197,16 @@ void grabCutCoarseToFine(const cv::Mat& bgr, cv::Mat& labels, int iterations) {
   cv::grabCut(bgr, labels, cv::Rect(), bgd_model, fgd_model, 1, cv::GC_EVAL_FREEZE_MODEL);
 }
 
-/// Normalised convolution: the Gaussian-weighted mean of `img` over the pixels of `weight`
-/// (CV_32F 0/1). `have` receives the weight mass (near 0 where no such pixel is close).
-cv::Mat weightedMean(const cv::Mat& img, const cv::Mat& weight, double sigma, cv::Mat& have) {
-  cv::Mat num, w3;
+/// Normalised convolution: the local mean of `img` over the pixels of `weight` (CV_32F 0/1)
+/// in a (2 radius + 1)^2 box (running sums: cheap at any radius). `have` receives the share
+/// of such pixels in the box (0 where none is close).
+cv::Mat weightedMean(const cv::Mat& img, const cv::Mat& weight, int radius, cv::Mat& have) {
+  const cv::Size k(2 * radius + 1, 2 * radius + 1);
+  cv::Mat num, w3, den, d3;
   cv::Mat ch[3] = {weight, weight, weight};
   cv::merge(ch, 3, w3);
-  cv::GaussianBlur(img.mul(w3), num, cv::Size(0, 0), sigma);
-  cv::GaussianBlur(weight, have, cv::Size(0, 0), sigma);
-  cv::Mat den, d3;
+  cv::boxFilter(img.mul(w3), num, CV_32F, k);
+  cv::boxFilter(weight, have, CV_32F, k);
   cv::max(have, 1e-6f, den);
   cv::Mat dc[3] = {den, den, den};
   cv::merge(dc, 3, d3);
@@ -224,41 +225,54 @@ using namespace detail;
 /// beside the hair (measured on the synthetic short, bob and long captures, see README).
 cv::Mat refineByCoverage(const cv::Mat& bgr, const cv::Mat& mask, const cv::Mat& keep,
                          cv::Mat* alpha_out) {
+  cv::Mat out = mask >= 128;
+  cv::Mat alpha(bgr.size(), CV_32F, cv::Scalar(-1));
+  // Only around the hair: samples come from at most core + radius pixels away.
+  const int m = kCoverageCore + kCoverageRadius + 2;
+  const cv::Rect hair = cv::boundingRect(out);
+  const cv::Rect roi = cv::Rect(hair.x - m, hair.y - m, hair.width + 2 * m, hair.height + 2 * m) &
+                       cv::Rect(0, 0, bgr.cols, bgr.rows);
+  if (hair.empty()) {
+    if (alpha_out) *alpha_out = alpha;
+    return out;
+  }
   cv::Mat lut(1, 256, CV_32F);
   for (int i = 0; i < 256; ++i) lut.at<float>(i) = float(std::pow(i / 255.0, 2.2));
   cv::Mat lin, smooth;
-  cv::LUT(bgr, lut, lin);  // to linear light, where colours mix linearly
+  cv::LUT(bgr(roi), lut, lin);  // to linear light, where colours mix linearly
   cv::GaussianBlur(lin, smooth, cv::Size(0, 0), kCoverageBlur);
   const cv::Mat kcore = cv::getStructuringElement(
       cv::MORPH_ELLIPSE, cv::Size(2 * kCoverageCore + 1, 2 * kCoverageCore + 1));
   const cv::Mat kband = cv::getStructuringElement(
       cv::MORPH_ELLIPSE, cv::Size(2 * kCoverageBand + 1, 2 * kCoverageBand + 1));
-  cv::Mat out = mask >= 128;
-  cv::Mat alpha(bgr.size(), CV_32F, cv::Scalar(-1));
+  cv::Mat sub = out(roi).clone();
+  cv::Mat a_sub = alpha(roi);
   for (int pass = 0; pass < kCoveragePasses; ++pass) {
     cv::Mat in_core, out_core, wf, wb, have_f, have_b, inner;
-    cv::erode(out, in_core, kcore);
-    cv::erode(~out, out_core, kcore);
+    // Outside the image counts as background for the erosion of the complement.
+    cv::erode(sub, in_core, kcore, cv::Point(-1, -1), 1, cv::BORDER_CONSTANT, cv::Scalar(0));
+    cv::erode(~sub, out_core, kcore, cv::Point(-1, -1), 1, cv::BORDER_CONSTANT, cv::Scalar(255));
     in_core.convertTo(wf, CV_32F, 1.0 / 255);
     out_core.convertTo(wb, CV_32F, 1.0 / 255);
-    const cv::Mat F = weightedMean(smooth, wf, kCoverageSigma, have_f);
-    const cv::Mat B = weightedMean(smooth, wb, kCoverageSigma, have_b);
-    cv::erode(out, inner, kband);
-    cv::Mat next = out.clone();
-    for (int y = 0; y < bgr.rows; ++y)
-      for (int x = 0; x < bgr.cols; ++x) {
-        if (!out.at<uint8_t>(y, x) || inner.at<uint8_t>(y, x)) continue;
+    const cv::Mat F = weightedMean(smooth, wf, kCoverageRadius, have_f);
+    const cv::Mat B = weightedMean(smooth, wb, kCoverageRadius, have_b);
+    cv::erode(sub, inner, kband);
+    cv::Mat next = sub.clone();
+    for (int y = 0; y < sub.rows; ++y)
+      for (int x = 0; x < sub.cols; ++x) {
+        if (!sub.at<uint8_t>(y, x) || inner.at<uint8_t>(y, x)) continue;
         if (have_f.at<float>(y, x) < 0.02f || have_b.at<float>(y, x) < 0.02f) continue;
         const cv::Vec3f f = F.at<cv::Vec3f>(y, x), b = B.at<cv::Vec3f>(y, x);
         const cv::Vec3f fb = f - b;
         const float n2 = fb.dot(fb);
         if (n2 < kCoverageMinContrast) continue;  // hair and background alike: keep GrabCut's
         const float a = (smooth.at<cv::Vec3f>(y, x) - b).dot(fb) / n2;
-        alpha.at<float>(y, x) = a;
+        a_sub.at<float>(y, x) = a;
         if (a < 0.5f) next.at<uint8_t>(y, x) = 0;
       }
-    out = next;
+    sub = next;
   }
+  sub.copyTo(out(roi));
   if (!keep.empty()) out.setTo(255, keep & (mask >= 128));
   if (alpha_out) *alpha_out = alpha;
   return out;
