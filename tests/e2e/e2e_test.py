@@ -6,7 +6,7 @@ Asserts properties of the real output against the capture's truth:
      growth mesh: numVertices = numGuideHairs x 8, endIndices = (i+1) 8 - 1);
   2. hairgraph-eval (when built) scores the guides above a fixed F1 floor, and the exported
      guides have 8 vertices each, roots on their growth-mesh vertices, no U-shapes, and
-     stay within 2 cm of the true hair volume (one known exception, see below);
+     stay within 2 cm of the true hair volume;
   3. a second run reports every instance cached;
   4. changing one view's strokes reruns that view's segment and what its new mask feeds,
      and nothing of the other seven views;
@@ -98,13 +98,12 @@ try:
             off = st.get("root_offset_max_cm")
             check(off is not None and off < 1e-3, f"every root on its growth-mesh vertex (max offset {off} cm)")
             check(st.get("u_shapes") == 0, f"no U-shaped guide after trim (u_shaped {st.get('u_shaped')})")
-            # The goal is no guide more than 2 cm out of the true hair volume. Measured on
-            # this capture: one guide (71, back of the crown) runs 2.1 cm out horizontally, where
-            # orient3d cannot tell horizontal directions apart (nodes/orient3d/README.md); the
-            # floor keeps that one and catches any regression.
+            # The goal: no guide more than 2 cm out of the true hair volume (farthest
+            # measured on this capture 1.4 cm; before segment's boundary refinement one guide at
+            # the back of the crown ran 2.1 cm out).
             ex = st.get("excursion_cm", {}).get("max")
-            check(st.get("guides_beyond_limit", 99) <= 1 and ex is not None and ex < 3.0,
-                  f"at most 1 guide leaves the true hair volume by > 2 cm, none by 3 cm "
+            check(st.get("guides_beyond_limit", 99) == 0,
+                  f"no guide leaves the true hair volume by > 2 cm "
                   f"({st.get('beyond_limit')}, farthest {ex} cm)")
     else:
         print("note: hairgraph-eval not built; quality not checked")
