@@ -90,10 +90,12 @@ std::vector<std::string> KeyIngredients::differences(const KeyIngredients& old) 
     d.push_back("view " + old.view + " -> " + view);
   auto names = [](const std::vector<View>& vs) {
     std::string s;
-    for (const auto& v : vs) s += (s.empty() ? "" : ",") + v.name + "@" + formatAzimuth(v.azimuth_deg);
+    for (const auto& v : vs)
+      s += (s.empty() ? "" : ",") + v.name + "@" + formatAzimuth(v.azimuth_deg);
     return s;
   };
-  if (names(views) != names(old.views)) d.push_back("capture views " + names(old.views) + " -> " + names(views));
+  if (names(views) != names(old.views))
+    d.push_back("capture views " + names(old.views) + " -> " + names(views));
   std::set<std::string> pnames;
   for (const auto& p : params) pnames.insert(p.first);
   for (const auto& p : old.params) pnames.insert(p.first);
@@ -130,17 +132,20 @@ std::string Manifest::toJson() const {
   ing["view"] = ingredients.view;
   ing["azimuth_deg"] = ingredients.azimuth_deg;
   ing["views"] = json::array();
-  for (const auto& v : ingredients.views) ing["views"].push_back({{"name", v.name}, {"azimuth_deg", v.azimuth_deg}});
+  for (const auto& v : ingredients.views)
+    ing["views"].push_back({{"name", v.name}, {"azimuth_deg", v.azimuth_deg}});
   ing["params"] = ingredients.params;
   ing["inputs"] = json::array();
   for (const auto& [port, items] : ingredients.inputs) {
     json arr = json::array();
-    for (const auto& it : items) arr.push_back({{"hash", it.hash}, {"view", it.view}, {"source", it.source}});
+    for (const auto& it : items)
+      arr.push_back({{"hash", it.hash}, {"view", it.view}, {"source", it.source}});
     ing["inputs"].push_back({{"port", port}, {"items", arr}});
   }
   j["ingredients"] = ing;
   j["outputs"] = json::object();
-  for (const auto& [port, o] : outputs) j["outputs"][port] = {{"file", o.file}, {"hash", o.hash}, {"size", o.size}};
+  for (const auto& [port, o] : outputs)
+    j["outputs"][port] = {{"file", o.file}, {"hash", o.hash}, {"size", o.size}};
   j["pictures"] = pictures;
   j["warnings"] = warnings;
   j["seconds"] = seconds;
@@ -162,7 +167,8 @@ Manifest Manifest::fromJson(const std::string& text) {
     m.ingredients.view = ing.at("view").get<std::string>();
     m.ingredients.azimuth_deg = ing.at("azimuth_deg").get<double>();
     for (const auto& v : ing.at("views"))
-      m.ingredients.views.push_back({v.at("name").get<std::string>(), v.at("azimuth_deg").get<double>()});
+      m.ingredients.views.push_back(
+          {v.at("name").get<std::string>(), v.at("azimuth_deg").get<double>()});
     m.ingredients.params = ing.at("params").get<std::map<std::string, std::string>>();
     for (const auto& in : ing.at("inputs")) {
       std::vector<KeyIngredients::Item> items;
@@ -238,8 +244,8 @@ std::optional<Manifest> Cache::lookup(const std::string& key) const {
 
 std::string Cache::beginEntry(const std::string& key) const {
   static std::atomic<int> counter{0};
-  std::string tmp = dir_ + "/tmp/" + key + "." + std::to_string(::getpid()) + "." +
-                    std::to_string(counter++);
+  std::string tmp =
+      dir_ + "/tmp/" + key + "." + std::to_string(::getpid()) + "." + std::to_string(counter++);
   std::error_code ec;
   fs::remove_all(tmp, ec);
   fs::create_directories(tmp + "/outputs", ec);
@@ -303,8 +309,10 @@ void Cache::loadMemo() {
 
 std::string Cache::hashInput(const std::string& path) {
   struct stat st {};
-  if (::stat(path.c_str(), &st) != 0) throw Error("cannot read input file " + path + ": " + std::strerror(errno));
-  unsigned long long mtime = (unsigned long long)st.st_mtim.tv_sec * 1000000000ull + st.st_mtim.tv_nsec;
+  if (::stat(path.c_str(), &st) != 0)
+    throw Error("cannot read input file " + path + ": " + std::strerror(errno));
+  unsigned long long mtime =
+      (unsigned long long)st.st_mtim.tv_sec * 1000000000ull + st.st_mtim.tv_nsec;
   {
     std::lock_guard<std::mutex> lock(memo_mutex_);
     loadMemo();
@@ -398,7 +406,8 @@ unsigned long long Cache::gc() {
   // Temporaries of atomic writes killed half way (last/, hashmemo.json).
   for (const auto& d : {dir_, dir_ + "/last"})
     for (fs::directory_iterator it(d, ec), end; !ec && it != end; it.increment(ec))
-      if (it->path().filename().string().find(".tmp") != std::string::npos && it->is_regular_file(ec)) {
+      if (it->path().filename().string().find(".tmp") != std::string::npos &&
+          it->is_regular_file(ec)) {
         freed += it->file_size(ec);
         fs::remove(it->path(), ec);
       }
@@ -427,11 +436,14 @@ std::vector<std::string> Cache::verify() const {
     try {
       Manifest m = Manifest::fromJson(readFile(mpath));
       if (m.key != key) problems.push_back(key + ": manifest names key " + m.key);
-      if (m.ingredients.key() != key) problems.push_back(key + ": ingredients hash to " + m.ingredients.key());
+      if (m.ingredients.key() != key)
+        problems.push_back(key + ": ingredients hash to " + m.ingredients.key());
       for (const auto& [port, o] : m.outputs) {
         std::string f = it->path().string() + "/" + o.file;
-        if (!fs::is_regular_file(f, ec)) problems.push_back(key + ": output " + port + " missing");
-        else if (hashFile(f) != o.hash) problems.push_back(key + ": output " + port + " has other bytes");
+        if (!fs::is_regular_file(f, ec))
+          problems.push_back(key + ": output " + port + " missing");
+        else if (hashFile(f) != o.hash)
+          problems.push_back(key + ": output " + port + " has other bytes");
       }
     } catch (const Error& e) {
       problems.push_back(key + ": " + e.what());

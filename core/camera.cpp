@@ -99,7 +99,8 @@ CameraSet readCameras(const std::string& path) {
     c.cy = getNumber(n["cy"], path, f + "cy");
     c.width = n["width"] ? getInt(n["width"], path, f + "width") : 0;
     c.height = n["height"] ? getInt(n["height"], path, f + "height") : 0;
-    if (c.width < 0 || c.height < 0) throw Error(path + ": field '" + f + "width/height' is negative");
+    if (c.width < 0 || c.height < 0)
+      throw Error(path + ": field '" + f + "width/height' is negative");
     for (const auto& o : set.cameras)
       if (o.view == c.view) throw Error(path + ": view '" + c.view + "' appears twice");
     set.cameras.push_back(c);

@@ -17,9 +17,9 @@ namespace hairgraph {
 
 const std::vector<CaptureKind>& captureKinds() {
   static const std::vector<CaptureKind> kinds = {
-      {"image", port::kImage, true},   {"strokes", port::kStrokes, true},
-      {"mask", port::kMask, true},     {"landmarks", port::kLandmarks, true},
-      {"pose", port::kPose, false},    {"cameras", port::kCameras, false}};
+      {"image", port::kImage, true}, {"strokes", port::kStrokes, true},
+      {"mask", port::kMask, true},   {"landmarks", port::kLandmarks, true},
+      {"pose", port::kPose, false},  {"cameras", port::kCameras, false}};
   return kinds;
 }
 
@@ -111,8 +111,8 @@ void loadFromYaml(Capture& c, const fs::path& dir, const std::string& yaml_path)
     if (!v["image"]) throw Error(at(v) + "view without 'image'");
     std::string image = yamlString(v["image"], yaml_path, "image");
     cv.image = need(v["image"], image, "image");
-    cv.view.name = v["name"] ? yamlString(v["name"], yaml_path, "name")
-                             : fs::path(image).stem().string();
+    cv.view.name =
+        v["name"] ? yamlString(v["name"], yaml_path, "name") : fs::path(image).stem().string();
     if (v["azimuth"]) {
       try {
         cv.view.azimuth_deg = v["azimuth"].as<double>();
@@ -152,7 +152,8 @@ void loadFromYaml(Capture& c, const fs::path& dir, const std::string& yaml_path)
 
 void scanFolder(Capture& c, const fs::path& dir) {
   static const std::regex photo_re("^([0-9]{3})(\\.[A-Za-z0-9]+)$");
-  static const std::regex extra_re("^([0-9]{3})\\.(strokes|mask)\\.png$|^([0-9]{3})\\.landmarks\\.yaml$");
+  static const std::regex extra_re(
+      "^([0-9]{3})\\.(strokes|mask)\\.png$|^([0-9]{3})\\.landmarks\\.yaml$");
   std::map<std::string, CaptureView> by_name;
   std::vector<std::pair<std::string, std::string>> extras;  // view, file name
   std::vector<fs::path> entries;
@@ -181,9 +182,12 @@ void scanFolder(Capture& c, const fs::path& dir) {
       throw Error("capture " + dir.string() + ": " + name + " belongs to view " + view +
                   ", which has no photo (" + view + ".jpg)");
     std::string path = (dir / name).string();
-    if (name.find(".strokes.") != std::string::npos) it->second.strokes = path;
-    else if (name.find(".mask.") != std::string::npos) it->second.mask = path;
-    else it->second.landmarks = path;
+    if (name.find(".strokes.") != std::string::npos)
+      it->second.strokes = path;
+    else if (name.find(".mask.") != std::string::npos)
+      it->second.mask = path;
+    else
+      it->second.landmarks = path;
   }
   for (auto& [name, cv] : by_name) {
     if (cv.view.azimuth_deg >= 360.0)
@@ -204,10 +208,13 @@ Capture Capture::load(const std::string& dir_in) {
   Capture c;
   c.dir = dir.string();
   std::string yaml = optionalFile(dir, "capture.yaml");
-  if (!yaml.empty()) loadFromYaml(c, dir, yaml);
-  else scanFolder(c, dir);
+  if (!yaml.empty())
+    loadFromYaml(c, dir, yaml);
+  else
+    scanFolder(c, dir);
   if (c.views.empty())
-    throw Error("capture " + c.dir + " has no views: expected photos named by azimuth "
+    throw Error("capture " + c.dir +
+                " has no views: expected photos named by azimuth "
                 "(000.jpg, 045.jpg, ...) or a capture.yaml");
   std::sort(c.views.begin(), c.views.end(), [](const CaptureView& a, const CaptureView& b) {
     return a.view.azimuth_deg < b.view.azimuth_deg;

@@ -5,13 +5,13 @@
 
 #include <xxhash.h>
 
+#include <unistd.h>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <random>
 #include <sstream>
-#include <unistd.h>
 #include <vector>
 
 namespace hairgraph {
@@ -21,8 +21,7 @@ namespace {
 std::string tempName(const std::string& path) {
   // Same folder (so rename is atomic), keep the extension last so writers that choose a
   // format by extension (OpenImageIO, OpenMesh) still see it.
-  static thread_local std::mt19937_64 rng{std::random_device{}() ^
-                                          (uint64_t(::getpid()) << 32)};
+  static thread_local std::mt19937_64 rng{std::random_device{}() ^ (uint64_t(::getpid()) << 32)};
   const size_t slash = path.find_last_of('/');
   const size_t dot = path.find_last_of('.');
   std::string stem = path, ext;
@@ -45,8 +44,7 @@ std::string hex128(XXH128_hash_t h) {
 
 }  // namespace
 
-void writeAtomic(const std::string& path,
-                 const std::function<void(const std::string&)>& write) {
+void writeAtomic(const std::string& path, const std::function<void(const std::string&)>& write) {
   const std::string tmp = tempName(path);
   try {
     write(tmp);

@@ -1,7 +1,7 @@
 // Graph files: parse (keeping every Mark), validate against the plugins' specs, expand
 // per-view nodes into instances. Nothing here runs a node.
-#include "hairgraph/paths.h"
 #include "hairgraph/graph.h"
+#include "hairgraph/paths.h"
 
 #include <algorithm>
 #include <cmath>
@@ -161,7 +161,8 @@ struct Parser {
     checkKeys(root, {"version", "description", "nodes", "outputs"}, "the graph");
     if (root["version"]) {
       std::string v = scalar(root["version"], "version");
-      if (v != "1") fail(root["version"], "unsupported graph version " + v + " (this hairgraph reads 1)");
+      if (v != "1")
+        fail(root["version"], "unsupported graph version " + v + " (this hairgraph reads 1)");
     }
     if (root["description"]) g.description = scalar(root["description"], "description");
     const YAML::Node nodes = root["nodes"];
@@ -181,7 +182,8 @@ struct Parser {
       d.name = it->first.Scalar();
       d.loc = at(it->first);
       const YAML::Node body = it->second;
-      if (!body.IsMap()) fail(body.IsNull() ? it->first : body, "node '" + d.name + "' needs a map with 'type:'");
+      if (!body.IsMap())
+        fail(body.IsNull() ? it->first : body, "node '" + d.name + "' needs a map with 'type:'");
       checkKeys(body, {"type", "foreach", "inputs", "params", "doc"}, "node '" + d.name + "'");
       if (!body["type"]) throw GraphError(d.loc, "node '" + d.name + "' has no 'type:'");
       d.type = scalar(body["type"], "type");
@@ -237,10 +239,12 @@ struct Parser {
         fs::path p(o.path);
         if (o.path.empty() || p.is_absolute() ||
             std::any_of(p.begin(), p.end(), [](const fs::path& c) { return c == ".."; }))
-          throw GraphError(o.loc, "output path '" + o.path + "' must be relative and stay inside --out");
+          throw GraphError(o.loc,
+                           "output path '" + o.path + "' must be relative and stay inside --out");
         o.source = parseRef(it->second, names);
         if (o.source.kind != InputRef::Kind::Node)
-          fail(it->second, "an output must name a node's port (node.port), not '" + o.source.text + "'");
+          fail(it->second,
+               "an output must name a node's port (node.port), not '" + o.source.text + "'");
         g.outputs.push_back(o);
       }
     }
@@ -264,11 +268,16 @@ GraphFile parseYaml(const std::string& text, const std::string& path, const std:
 
 const char* typeName(ParamType t) {
   switch (t) {
-    case ParamType::Bool: return "a boolean (true/false)";
-    case ParamType::Int: return "an integer";
-    case ParamType::Float: return "a number";
-    case ParamType::String: return "a string";
-    case ParamType::FloatList: return "a list of numbers";
+    case ParamType::Bool:
+      return "a boolean (true/false)";
+    case ParamType::Int:
+      return "an integer";
+    case ParamType::Float:
+      return "a number";
+    case ParamType::String:
+      return "a string";
+    case ParamType::FloatList:
+      return "a list of numbers";
   }
   return "?";
 }
@@ -288,7 +297,9 @@ std::string formatDouble(double x) {
 }
 
 std::string rangeText(const ParamSpec& s) {
-  auto f = [&](double x) { return s.type == ParamType::Int ? std::to_string((long long)x) : formatDouble(x); };
+  auto f = [&](double x) {
+    return s.type == ParamType::Int ? std::to_string((long long)x) : formatDouble(x);
+  };
   if (s.min > -1e299 && s.max < 1e299) return "[" + f(s.min) + ", " + f(s.max) + "]";
   if (s.min > -1e299) return ">= " + f(s.min);
   return "<= " + f(s.max);
@@ -300,8 +311,7 @@ double parseNumber(const ParamSpec& s, const std::string& text) {
   double x = std::strtod(c, &end);
   if (text.empty() || end == c || *end || !std::isfinite(x))
     throw Error("must be " + std::string(typeName(s.type)) + ", not '" + text + "'");
-  if (x < s.min || x > s.max)
-    throw Error("must be in " + rangeText(s) + ", not " + text);
+  if (x < s.min || x > s.max) throw Error("must be in " + rangeText(s) + ", not " + text);
   return x;
 }
 
@@ -331,7 +341,8 @@ std::string canonicalParam(const ParamSpec& s, const YAML::Node& value) {
     return out + "]";
   }
   if (s.type == ParamType::String && value.IsNull()) return "";
-  if (!value.IsScalar()) throw Error("must be " + std::string(typeName(s.type)) + ", not a list or map");
+  if (!value.IsScalar())
+    throw Error("must be " + std::string(typeName(s.type)) + ", not a list or map");
   const std::string text = value.Scalar();
   switch (s.type) {
     case ParamType::Bool: {
@@ -345,8 +356,7 @@ std::string canonicalParam(const ParamSpec& s, const YAML::Node& value) {
       const char* c = text.c_str();
       char* end = nullptr;
       long long x = std::strtoll(c, &end, 10);
-      if (text.empty() || end == c || *end)
-        throw Error("must be an integer, not '" + text + "'");
+      if (text.empty() || end == c || *end) throw Error("must be an integer, not '" + text + "'");
       if ((double)x < s.min || (double)x > s.max)
         throw Error("must be in " + rangeText(s) + ", not " + text);
       return std::to_string(x);
@@ -354,11 +364,13 @@ std::string canonicalParam(const ParamSpec& s, const YAML::Node& value) {
     case ParamType::Float:
       return formatDouble(parseNumber(s, text));
     case ParamType::String:
-      if (!s.choices.empty() && std::find(s.choices.begin(), s.choices.end(), text) == s.choices.end())
+      if (!s.choices.empty() &&
+          std::find(s.choices.begin(), s.choices.end(), text) == s.choices.end())
         throw Error("must be one of " + joinNames(s.choices) + ", not '" + text + "'" +
                     suggest(text, s.choices));
       return text;
-    case ParamType::FloatList: break;
+    case ParamType::FloatList:
+      break;
   }
   return text;
 }
@@ -387,12 +399,13 @@ void GraphFile::applySet(const std::string& a) {
   if (eq == std::string::npos || dot == std::string::npos || dot > eq || dot == 0 || dot + 1 == eq)
     throw GraphError(loc, "expected --set node.param=value");
   std::string node = a.substr(0, dot), param = a.substr(dot + 1, eq - dot - 1);
-  auto it = std::find_if(nodes.begin(), nodes.end(), [&](const NodeDecl& d) { return d.name == node; });
+  auto it =
+      std::find_if(nodes.begin(), nodes.end(), [&](const NodeDecl& d) { return d.name == node; });
   if (it == nodes.end()) {
     std::vector<std::string> names;
     for (const auto& d : nodes) names.push_back(d.name);
-    throw GraphError(loc, "no node '" + node + "' in " + path + " (nodes: " + joinNames(names) + ")" +
-                              suggest(node, names));
+    throw GraphError(loc, "no node '" + node + "' in " + path + " (nodes: " + joinNames(names) +
+                              ")" + suggest(node, names));
   }
   YAML::Node value;
   try {
@@ -457,8 +470,9 @@ Plan buildPlan(const GraphFile& g, PluginRegistry& plugins, const Capture& captu
       auto known = plugins.available();
       std::string where;
       for (const auto& dir : plugins.searchPath()) where += (where.empty() ? "" : ":") + dir;
-      throw GraphError(d.type_loc, "unknown node type '" + d.type + "' (known: " + joinNames(known) +
-                                       ")" + suggest(d.type, known) + " [plugin path: " + where + "]");
+      throw GraphError(d.type_loc, "unknown node type '" + d.type +
+                                       "' (known: " + joinNames(known) + ")" +
+                                       suggest(d.type, known) + " [plugin path: " + where + "]");
     }
     plugin_of[d.name] = p;
   }
@@ -480,7 +494,8 @@ Plan buildPlan(const GraphFile& g, PluginRegistry& plugins, const Capture& captu
       try {
         values[pd.name] = canonicalParam(*it, pd.value);
       } catch (const Error& e) {
-        throw GraphError(pd.value_loc, "parameter '" + pd.name + "' of node '" + d.name + "' " + e.what());
+        throw GraphError(pd.value_loc,
+                         "parameter '" + pd.name + "' of node '" + d.name + "' " + e.what());
       }
     }
     for (const auto& ps : spec.params) {
@@ -497,34 +512,43 @@ Plan buildPlan(const GraphFile& g, PluginRegistry& plugins, const Capture& captu
     for (const auto& in : d.inputs) {
       const PortSpec* ip = findPort(spec.inputs, in.port);
       if (!ip)
-        throw GraphError(in.loc, "node '" + d.name + "' (type " + d.type + ") has no input '" + in.port +
-                                     "' (inputs: " + joinNames(portNames(spec.inputs)) + ")" +
-                                     suggest(in.port, portNames(spec.inputs)));
+        throw GraphError(in.loc, "node '" + d.name + "' (type " + d.type + ") has no input '" +
+                                     in.port + "' (inputs: " + joinNames(portNames(spec.inputs)) +
+                                     ")" + suggest(in.port, portNames(spec.inputs)));
       const InputRef& r = in.source;
       if (r.kind == InputRef::Kind::Node) {
         const NodeDecl* src = g.find(r.node);
         const NodeSpec& sspec = *plugin_of[src->name]->spec;
         const PortSpec* op = findPort(sspec.outputs, r.port);
         if (!op)
-          throw GraphError(r.loc, "node '" + r.node + "' (type " + src->type + ") has no output '" + r.port +
+          throw GraphError(r.loc, "node '" + r.node + "' (type " + src->type + ") has no output '" +
+                                      r.port +
                                       "' (outputs: " + joinNames(portNames(sspec.outputs)) + ")" +
                                       suggest(r.port, portNames(sspec.outputs)));
         if (!typesConnect(op->type, ip->type))
           throw GraphError(r.loc, "port type mismatch: input '" + in.port + "' of node '" + d.name +
-                                      "' takes " + ip->type + ", but " + r.text + " is " + op->type);
+                                      "' takes " + ip->type + ", but " + r.text + " is " +
+                                      op->type);
         if (src->perView() && !ip->list && !d.perView())
-          throw GraphError(r.loc, r.text + " is per view (one file per view): connect it to a list input "
-                                           "or make node '" + d.name + "' per view (foreach: views)");
+          throw GraphError(r.loc,
+                           r.text +
+                               " is per view (one file per view): connect it to a list input "
+                               "or make node '" +
+                               d.name + "' per view (foreach: views)");
       } else if (r.kind == InputRef::Kind::Capture) {
         const CaptureKind* k = nullptr;
         for (const auto& ck : captureKinds())
           if (r.port == ck.name) k = &ck;
         if (!typesConnect(k->port_type, ip->type))
           throw GraphError(r.loc, "port type mismatch: input '" + in.port + "' of node '" + d.name +
-                                      "' takes " + ip->type + ", but " + r.text + " is " + k->port_type);
+                                      "' takes " + ip->type + ", but " + r.text + " is " +
+                                      k->port_type);
         if (k->per_view && !ip->list && !d.perView())
-          throw GraphError(r.loc, r.text + " is per view (one file per view): connect it to a list input "
-                                           "or make node '" + d.name + "' per view (foreach: views)");
+          throw GraphError(r.loc,
+                           r.text +
+                               " is per view (one file per view): connect it to a list input "
+                               "or make node '" +
+                               d.name + "' per view (foreach: views)");
       } else {
         std::error_code ec;
         if (!fs::is_regular_file(r.path, ec))
@@ -532,28 +556,33 @@ Plan buildPlan(const GraphFile& g, PluginRegistry& plugins, const Capture& captu
       }
     }
     for (const auto& ip : spec.inputs) {
-      bool given = std::any_of(d.inputs.begin(), d.inputs.end(), [&](const InputDecl& i) { return i.port == ip.name; });
+      bool given = std::any_of(d.inputs.begin(), d.inputs.end(),
+                               [&](const InputDecl& i) { return i.port == ip.name; });
       if (!given && !ip.optional)
-        throw GraphError(d.loc, "node '" + d.name + "' (type " + d.type + "): required input '" + ip.name +
-                                    "' (" + ip.type + ") is not connected");
+        throw GraphError(d.loc, "node '" + d.name + "' (type " + d.type + "): required input '" +
+                                    ip.name + "' (" + ip.type + ") is not connected");
     }
     for (const auto& [view, loc] : d.view_locs)
       if (!capture.find(view))
-        throw GraphError(loc, "node '" + d.name + "' runs on view '" + view + "', which capture " + capture.dir +
-                                  " lacks (views: " + joinNames(view_names) + ")" + suggest(view, view_names));
+        throw GraphError(loc, "node '" + d.name + "' runs on view '" + view + "', which capture " +
+                                  capture.dir + " lacks (views: " + joinNames(view_names) + ")" +
+                                  suggest(view, view_names));
   }
   for (const auto& o : g.outputs) {
     const NodeDecl* src = g.find(o.source.node);
     const NodeSpec& sspec = *plugin_of[src->name]->spec;
     if (!findPort(sspec.outputs, o.source.port))
-      throw GraphError(o.source.loc, "node '" + src->name + "' (type " + src->type + ") has no output '" +
-                                         o.source.port + "' (outputs: " + joinNames(portNames(sspec.outputs)) +
+      throw GraphError(o.source.loc, "node '" + src->name + "' (type " + src->type +
+                                         ") has no output '" + o.source.port +
+                                         "' (outputs: " + joinNames(portNames(sspec.outputs)) +
                                          ")" + suggest(o.source.port, portNames(sspec.outputs)));
     bool has_view = o.path.find("{view}") != std::string::npos;
     if (src->perView() && !has_view)
-      throw GraphError(o.loc, "node '" + src->name + "' is per view: the output path needs '{view}'");
+      throw GraphError(o.loc,
+                       "node '" + src->name + "' is per view: the output path needs '{view}'");
     if (!src->perView() && has_view)
-      throw GraphError(o.loc, "node '" + src->name + "' is not per view: the output path cannot use '{view}'");
+      throw GraphError(
+          o.loc, "node '" + src->name + "' is not per view: the output path cannot use '{view}'");
   }
 
   // 3. Cycles (node level), and a topological order.
@@ -584,7 +613,8 @@ Plan buildPlan(const GraphFile& g, PluginRegistry& plugins, const Capture& captu
     const NodeDecl& d = *dp;
     const Plugin* plugin = plugin_of[d.name];
     std::vector<std::optional<View>> views;
-    if (d.foreach == NodeDecl::ForEach::None) views.push_back(std::nullopt);
+    if (d.foreach == NodeDecl::ForEach::None)
+      views.push_back(std::nullopt);
     else if (d.foreach == NodeDecl::ForEach::AllViews)
       for (const auto& v : plan.views) views.push_back(v);
     else
@@ -602,7 +632,8 @@ Plan buildPlan(const GraphFile& g, PluginRegistry& plugins, const Capture& captu
       for (const auto& ip : plugin->spec->inputs) {
         PlanInput pi;
         pi.port = ip.name;
-        auto decl = std::find_if(d.inputs.begin(), d.inputs.end(), [&](const InputDecl& i) { return i.port == ip.name; });
+        auto decl = std::find_if(d.inputs.begin(), d.inputs.end(),
+                                 [&](const InputDecl& i) { return i.port == ip.name; });
         if (decl != d.inputs.end()) {
           const InputRef& r = decl->source;
           if (r.kind == InputRef::Kind::Node) {
@@ -625,15 +656,18 @@ Plan buildPlan(const GraphFile& g, PluginRegistry& plugins, const Capture& captu
             pi.items.push_back({-1, "", r.path, std::nullopt});
           }
           if (pi.items.empty() && !ip.optional) {
-            std::string what = r.kind == InputRef::Kind::Capture
-                                   ? "capture " + capture.dir + " has no " +
-                                         (r.port == "pose" ? std::string("pose.yaml")
-                                          : r.port == "cameras" ? std::string("cameras.yaml")
-                                          : (view ? view->name + "." : std::string("NNN.")) + r.port +
-                                                (r.port == "landmarks" ? ".yaml" : ".png"))
-                                   : "node '" + r.node + "' has no instance" +
-                                         (view && !ip.list ? " for view " + view->name : std::string());
-            throw GraphError(r.loc, "required input '" + ip.name + "' of " + inst.id + " is empty: " + what);
+            std::string what =
+                r.kind == InputRef::Kind::Capture
+                    ? "capture " + capture.dir + " has no " +
+                          (r.port == "pose" ? std::string("pose.yaml")
+                           : r.port == "cameras"
+                               ? std::string("cameras.yaml")
+                               : (view ? view->name + "." : std::string("NNN.")) + r.port +
+                                     (r.port == "landmarks" ? ".yaml" : ".png"))
+                    : "node '" + r.node + "' has no instance" +
+                          (view && !ip.list ? " for view " + view->name : std::string());
+            throw GraphError(
+                r.loc, "required input '" + ip.name + "' of " + inst.id + " is empty: " + what);
           }
         }
         for (const auto& it : pi.items)

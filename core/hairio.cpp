@@ -20,8 +20,9 @@ struct Bytes {
   size_t pos = 0;
   size_t left() const { return data.size() - pos; }
   void need(uint64_t n, const char* what) const {
-    if (n > left()) throw Error(path + ": truncated (" + what + " needs " + std::to_string(n) +
-                                " bytes, " + std::to_string(left()) + " left)");
+    if (n > left())
+      throw Error(path + ": truncated (" + what + " needs " + std::to_string(n) + " bytes, " +
+                  std::to_string(left()) + " left)");
   }
   template <class T>
   T get(const char* what) {
@@ -80,13 +81,15 @@ Strands readUscData(const std::string& path) {
   s.points.reserve(b.left() / 12);
   for (int32_t i = 0; i < ns; ++i) {
     const int32_t nv = b.get<int32_t>("numVertices");
-    if (nv < 0) throw Error(path + ": strand " + std::to_string(i) + " has a negative vertex count");
+    if (nv < 0)
+      throw Error(path + ": strand " + std::to_string(i) + " has a negative vertex count");
     b.need(12ull * uint64_t(nv), "strand vertices");
     for (int32_t k = 0; k < nv; ++k) s.points.push_back(b.point("vertex"));
     s.offsets.push_back(uint32_t(s.points.size()));
   }
   if (b.left() != 0)
-    throw Error(path + ": " + std::to_string(b.left()) + " bytes after the last strand (not a .data file?)");
+    throw Error(path + ": " + std::to_string(b.left()) +
+                " bytes after the last strand (not a .data file?)");
   return s;
 }
 
@@ -128,8 +131,8 @@ CyHair readCyHair(const std::string& path) {
   if (flags & 8u) expect += 4ull * np;
   if (flags & 16u) expect += 12ull * np;
   if (data.size() != expect)
-    throw Error(path + ": file size " + std::to_string(data.size()) + " does not match the header (" +
-                std::to_string(expect) + " bytes)");
+    throw Error(path + ": file size " + std::to_string(data.size()) +
+                " does not match the header (" + std::to_string(expect) + " bytes)");
   h.strands.offsets.reserve(size_t(ns) + 1);
   uint64_t sum = 0;
   for (uint32_t i = 0; i < ns; ++i) {

@@ -1,5 +1,5 @@
-#include "hairgraph/paths.h"
 #include "hairgraph/hairio.h"
+#include "hairgraph/paths.h"
 
 #include "hairgraph/node.h"
 #include "test_util.h"
@@ -195,13 +195,13 @@ TEST(HairIo, TfxDamage) {
     writeFileAtomic(d.file("p.tfx"), c);
     return d.file("p.tfx");
   };
-  EXPECT_THROW(readTfx(patched(0, 0x40400000)), Error);   // version 3.0
-  EXPECT_THROW(readTfx(patched(4, 229)), Error);          // one strand too many
-  EXPECT_THROW(readTfx(patched(4, 0xFFFFFFFF)), Error);   // absurd strand count
-  EXPECT_THROW(readTfx(patched(8, 33)), Error);           // vertices per strand not allowed
-  EXPECT_THROW(readTfx(patched(12, 0)), Error);           // no positions
-  EXPECT_THROW(readTfx(patched(12, 0xFFFFFF00)), Error);  // positions beyond the file
-  EXPECT_THROW(readTfx(patched(16, 116890)), Error);      // strand UVs beyond the file
+  EXPECT_THROW(readTfx(patched(0, 0x40400000)), Error);         // version 3.0
+  EXPECT_THROW(readTfx(patched(4, 229)), Error);                // one strand too many
+  EXPECT_THROW(readTfx(patched(4, 0xFFFFFFFF)), Error);         // absurd strand count
+  EXPECT_THROW(readTfx(patched(8, 33)), Error);                 // vertices per strand not allowed
+  EXPECT_THROW(readTfx(patched(12, 0)), Error);                 // no positions
+  EXPECT_THROW(readTfx(patched(12, 0xFFFFFF00)), Error);        // positions beyond the file
+  EXPECT_THROW(readTfx(patched(16, 116890)), Error);            // strand UVs beyond the file
   EXPECT_THROW(readTfx(patched(160 + 12, 0x7FC00000)), Error);  // NaN inverse mass
   EXPECT_THROW(readHairFile(d.file("x.obj")), Error);
 }

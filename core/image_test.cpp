@@ -14,7 +14,8 @@ namespace {
 cv::Mat pattern(int w, int h) {
   cv::Mat m(h, w, CV_8UC3);
   for (int r = 0; r < h; ++r)
-    for (int c = 0; c < w; ++c) m.at<cv::Vec3b>(r, c) = cv::Vec3b(uchar(c * 5), uchar(r * 7), uchar(200));
+    for (int c = 0; c < w; ++c)
+      m.at<cv::Vec3b>(r, c) = cv::Vec3b(uchar(c * 5), uchar(r * 7), uchar(200));
   return m;
 }
 }  // namespace

@@ -36,7 +36,8 @@ void writeLandmarks(const std::string& path, const Landmarks& lm) {
   e << YAML::Key << "view" << YAML::Value << YAML::DoubleQuoted << lm.view;
   e << YAML::Key << "confidence" << YAML::Value << lm.confidence;
   e << YAML::Key << "points" << YAML::Value << YAML::BeginSeq;
-  for (const auto& p : lm.points) e << YAML::Flow << YAML::BeginSeq << p.x() << p.y() << YAML::EndSeq;
+  for (const auto& p : lm.points)
+    e << YAML::Flow << YAML::BeginSeq << p.x() << p.y() << YAML::EndSeq;
   e << YAML::EndSeq << YAML::EndMap;
   writeFileAtomic(path, std::string(e.c_str()) + "\n");
 }

@@ -38,7 +38,8 @@ bool texcoordsLookSet(const TriMesh& m) {
   bool any = false;
   for (auto v : m.vertices()) {
     const auto& t = m.texcoord2D(v);
-    if (!std::isfinite(t[0]) || !std::isfinite(t[1]) || std::abs(t[0]) > 1e3f || std::abs(t[1]) > 1e3f)
+    if (!std::isfinite(t[0]) || !std::isfinite(t[1]) || std::abs(t[0]) > 1e3f ||
+        std::abs(t[1]) > 1e3f)
       return false;
     any = any || t[0] != 0.f || t[1] != 0.f;
   }

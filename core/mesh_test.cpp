@@ -1,5 +1,5 @@
-#include "hairgraph/paths.h"
 #include <OpenMesh/Core/IO/MeshIO.hh>
+#include "hairgraph/paths.h"
 
 #include "hairgraph/mesh.h"
 
@@ -61,8 +61,9 @@ TEST(Mesh, BadFilesAreErrors) {
   EXPECT_THROW(readMesh(d.file("missing.obj")), Error);
   writeFileAtomic(d.file("empty.obj"), "# nothing\n");
   EXPECT_THROW(readMesh(d.file("empty.obj")), Error);
-  writeFileAtomic(d.file("junk.ply"), "ply\nformat binary_little_endian 1.0\nelement vertex 1000\n"
-                                      "property float x\nend_header\n\x01\x02");
+  writeFileAtomic(d.file("junk.ply"),
+                  "ply\nformat binary_little_endian 1.0\nelement vertex 1000\n"
+                  "property float x\nend_header\n\x01\x02");
   EXPECT_THROW(readMesh(d.file("junk.ply")), Error);
   writeFileAtomic(d.file("x.xyz"), "1 2 3\n");
   EXPECT_THROW(readMesh(d.file("x.xyz")), Error);

@@ -31,8 +31,8 @@ OrientMap readOrientMap(const std::string& path) {
     throw Error(path + ": not an orientation map (needs channels 'angle' and 'confidence')");
   const int version = spec.get_int_attribute(kVersionAttr, 0);
   if (version != 1)
-    throw Error(path + ": orientation map version " + std::to_string(version) +
-                " (attribute " + kVersionAttr + "), expected 1");
+    throw Error(path + ": orientation map version " + std::to_string(version) + " (attribute " +
+                kVersionAttr + "), expected 1");
   if (spec.width <= 0 || spec.height <= 0 || spec.depth > 1)
     throw Error(path + ": orientation map has a bad size");
   std::vector<float> all(size_t(spec.width) * spec.height * spec.nchannels);
@@ -81,8 +81,7 @@ void writeOrientMap(const std::string& path, const OrientMap& map) {
   });
 }
 
-void writeOrientPicture(const std::string& png_path, const OrientMap& map,
-                        double max_confidence) {
+void writeOrientPicture(const std::string& png_path, const OrientMap& map, double max_confidence) {
   if (map.angle.empty() || map.angle.size() != map.confidence.size())
     throw Error(png_path + ": empty or inconsistent orientation map");
   double mx = max_confidence;

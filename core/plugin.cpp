@@ -1,7 +1,7 @@
 // Plugin loading. Handles are never closed: specs and run functions live in the library,
 // and unloading while any pointer into it survives would be a use-after-free.
-#include "hairgraph/paths.h"
 #include "hairgraph/plugin.h"
+#include "hairgraph/paths.h"
 
 #include <dlfcn.h>
 

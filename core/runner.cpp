@@ -6,6 +6,8 @@
 #include <sys/ioctl.h>
 #include <unistd.h>
 
+#include <tbb/task_arena.h>
+#include <tbb/task_group.h>
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -17,8 +19,6 @@
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
-#include <tbb/task_arena.h>
-#include <tbb/task_group.h>
 #include <thread>
 
 #include "hairgraph/fs.h"
@@ -66,8 +66,12 @@ class Progress {
     bool changed = msg != it->second.second || new_decile != old_decile;
     it->second = {f, msg};
     if (!changed) return;
-    if (!tty_) out_ << "       " << id << " " << (int)(f * 100) << "%" << (msg.empty() ? "" : " " + msg) << "\n" << std::flush;
-    else redraw();
+    if (!tty_)
+      out_ << "       " << id << " " << (int)(f * 100) << "%" << (msg.empty() ? "" : " " + msg)
+           << "\n"
+           << std::flush;
+    else
+      redraw();
   }
   void line(const std::string& text) {
     std::lock_guard<std::mutex> l(m_);
@@ -117,20 +121,27 @@ class Context : public NodeContext {
  public:
   Context(const Instance& inst, const std::vector<View>& views, const std::string& entry,
           std::map<std::string, std::vector<InputFile>> inputs, Progress& progress)
-      : inst_(inst), views_(views), entry_(entry), inputs_(std::move(inputs)), progress_(progress) {}
+      : inst_(inst),
+        views_(views),
+        entry_(entry),
+        inputs_(std::move(inputs)),
+        progress_(progress) {}
   const std::string& id() const override { return inst_.id; }
   const Params& params() const override { return inst_.params; }
   const std::optional<View>& view() const override { return inst_.view; }
   const std::vector<View>& views() const override { return views_; }
   const std::vector<InputFile>& inputs(const std::string& port) const override {
     auto it = inputs_.find(port);
-    if (it == inputs_.end()) throw Error(inst_.id + ": node asked for input '" + port + "', which its spec does not declare");
+    if (it == inputs_.end())
+      throw Error(inst_.id + ": node asked for input '" + port +
+                  "', which its spec does not declare");
     return it->second;
   }
   std::string output(const std::string& port) const override {
     for (const auto& o : inst_.plugin->spec->outputs)
       if (o.name == port) return entry_ + "/outputs/" + port + o.extension;
-    throw Error(inst_.id + ": node asked for output '" + port + "', which its spec does not declare");
+    throw Error(inst_.id + ": node asked for output '" + port +
+                "', which its spec does not declare");
   }
   std::string pictureDir() const override { return entry_ + "/pictures"; }
   void progress(double f, const std::string& msg) const override {
@@ -199,7 +210,8 @@ std::optional<KeyIngredients> ingredientsOf(const Plan& plan, int i, Cache& cach
         const auto& m = done[it.producer];
         if (!m) return std::nullopt;
         auto o = m->outputs.find(it.port);
-        if (o == m->outputs.end()) throw Error(plan.instances[it.producer].id + " has no output " + it.port);
+        if (o == m->outputs.end())
+          throw Error(plan.instances[it.producer].id + " has no output " + it.port);
         item.hash = o->second.hash;
       } else {
         item.hash = cache.hashInput(it.path);
@@ -219,7 +231,8 @@ bool isForced(const RunOptions& o, const Instance& inst) {
 
 void copyIfDifferent(const std::string& src, const std::string& dst, const std::string& hash) {
   std::error_code ec;
-  if (fs::is_regular_file(dst, ec) && fs::file_size(dst, ec) == fs::file_size(src, ec) && hashFile(dst) == hash)
+  if (fs::is_regular_file(dst, ec) && fs::file_size(dst, ec) == fs::file_size(src, ec) &&
+      hashFile(dst) == hash)
     return;
   fs::create_directories(fs::path(dst).parent_path(), ec);
   writeAtomic(dst, [&](const std::string& tmp) {
@@ -244,7 +257,9 @@ void copyTree(const fs::path& src, const fs::path& dst) {
 void printSummary(const RunResult& r, std::ostream& log) {
   size_t w = 8;
   for (const auto& i : r.instances) w = std::max(w, i.id.size());
-  log << "\n" << std::left << std::setw((int)w + 2) << "node" << std::setw(9) << "status" << "seconds\n";
+  log << "\n"
+      << std::left << std::setw((int)w + 2) << "node" << std::setw(9) << "status"
+      << "seconds\n";
   size_t ran = 0, cached = 0, failed = 0;
   for (const auto& i : r.instances) {
     if (i.status == "unneeded") continue;
@@ -268,8 +283,11 @@ std::string reportJson(const RunResult& r) {
   for (const auto& i : r.instances) {
     // Never started, or left out by --only: not part of the report's statuses.
     if (i.status == "skipped" || i.status == "unneeded") continue;
-    nlohmann::json n = {{"id", i.id}, {"type", i.type}, {"status", i.status},
-                        {"seconds", i.seconds}, {"key", i.key}};
+    nlohmann::json n = {{"id", i.id},
+                        {"type", i.type},
+                        {"status", i.status},
+                        {"seconds", i.seconds},
+                        {"key", i.key}};
     n["view"] = i.view.empty() ? nlohmann::json(nullptr) : nlohmann::json(i.view);
     j["nodes"].push_back(n);
   }
@@ -351,7 +369,8 @@ RunResult runGraph(const RunOptions& o, std::ostream& log) {
         done[i] = hit;
         res.status = "cached";
         res.warnings = hit->warnings;
-        for (const auto& w : hit->warnings) progress.line("warning: " + inst.id + " (" + inst.type + "): " + w + " (cached)");
+        for (const auto& w : hit->warnings)
+          progress.line("warning: " + inst.id + " (" + inst.type + "): " + w + " (cached)");
       } else {
         progress.start(inst.id);
         tmp = cache->beginEntry(res.key);
@@ -377,12 +396,16 @@ RunResult runGraph(const RunOptions& o, std::ostream& log) {
           std::string rel = "outputs/" + op.name + op.extension;
           std::error_code ec;
           if (!fs::is_regular_file(tmp + "/" + rel, ec))
-            throw Error("the node did not write its output '" + op.name + "' (" + op.name + op.extension + ")");
-          m.outputs[op.name] = {rel, hashFile(tmp + "/" + rel), (unsigned long long)fs::file_size(tmp + "/" + rel)};
+            throw Error("the node did not write its output '" + op.name + "' (" + op.name +
+                        op.extension + ")");
+          m.outputs[op.name] = {rel, hashFile(tmp + "/" + rel),
+                                (unsigned long long)fs::file_size(tmp + "/" + rel)};
         }
         std::error_code ec;
-        for (fs::recursive_directory_iterator it(tmp + "/pictures", ec), end; !ec && it != end; it.increment(ec))
-          if (it->is_regular_file()) m.pictures.push_back(fs::relative(it->path(), tmp + "/pictures").string());
+        for (fs::recursive_directory_iterator it(tmp + "/pictures", ec), end; !ec && it != end;
+             it.increment(ec))
+          if (it->is_regular_file())
+            m.pictures.push_back(fs::relative(it->path(), tmp + "/pictures").string());
         std::sort(m.pictures.begin(), m.pictures.end());
         m.warnings = ctx.warnings();
         m.seconds = since(t);
@@ -443,11 +466,13 @@ RunResult runGraph(const RunOptions& o, std::ostream& log) {
         if (!done[po.producer]) continue;  // left out by --only
         const Manifest& m = *done[po.producer];
         const OutputRecord& rec = m.outputs.at(po.port);
-        copyIfDifferent(cache->entryDir(m.key) + "/" + rec.file, (fs::path(o.out) / po.path).string(), rec.hash);
+        copyIfDifferent(cache->entryDir(m.key) + "/" + rec.file,
+                        (fs::path(o.out) / po.path).string(), rec.hash);
       }
       for (size_t i = 0; i < n; ++i)
         if (done[i] && !done[i]->pictures.empty())
-          copyTree(cache->entryDir(done[i]->key) + "/pictures", fs::path(o.out) / "pictures" / plan.instances[i].id);
+          copyTree(cache->entryDir(done[i]->key) + "/pictures",
+                   fs::path(o.out) / "pictures" / plan.instances[i].id);
     } catch (const std::exception& e) {
       log << "error: cannot write the products into " << o.out << ": " << e.what() << "\n";
       result.exit_code = 1;
@@ -513,7 +538,8 @@ int explainGraph(const RunOptions& o, std::ostream& out) {
       auto last = cache->lastKey(inst.id);
       std::optional<Manifest> old = last ? cache->lookup(*last) : std::nullopt;
       if (!old) {
-        out << inst.id << ": would run: no cache entry" << (last ? " (the last one was removed)" : "") << "\n";
+        out << inst.id << ": would run: no cache entry"
+            << (last ? " (the last one was removed)" : "") << "\n";
         continue;
       }
       auto diffs = ing->differences(old->ingredients);

@@ -54,7 +54,8 @@ Strands readStrands(const std::string& path) {
     throw Error(path + ": not a strands file (bad magic)");
   r.pos = 8;
   const uint32_t version = r.get<uint32_t>("version");
-  if (version != 1) throw Error(path + ": strands file version " + std::to_string(version) + ", expected 1");
+  if (version != 1)
+    throw Error(path + ": strands file version " + std::to_string(version) + ", expected 1");
   const uint32_t ns = r.get<uint32_t>("numStrands");
   const uint32_t np = r.get<uint32_t>("numPoints");
   const uint32_t flags = r.get<uint32_t>("flags");
@@ -74,8 +75,9 @@ Strands readStrands(const std::string& path) {
     if (sum > np) throw Error(path + ": strand point counts exceed numPoints");
     s.offsets.push_back(uint32_t(sum));
   }
-  if (sum != np) throw Error(path + ": strand point counts sum to " + std::to_string(sum) +
-                             ", header says " + std::to_string(np));
+  if (sum != np)
+    throw Error(path + ": strand point counts sum to " + std::to_string(sum) + ", header says " +
+                std::to_string(np));
   s.points.resize(np);
   for (uint32_t i = 0; i < np; ++i) {
     float xyz[3];
@@ -218,7 +220,8 @@ Strands readStrandsPly(const std::string& path) {
   bool have_vertex = false;
   for (const auto& e : elems) {
     // Refuse absurd counts before allocating (every element takes at least one byte).
-    if (!ascii && e.count > data.size()) throw Error(path + ": PLY element count exceeds file size");
+    if (!ascii && e.count > data.size())
+      throw Error(path + ": PLY element count exceeds file size");
     int ix = -1, iy = -1, iz = -1, i1 = -1, i2 = -1;
     for (size_t k = 0; k < e.props.size(); ++k) {
       const auto& n = e.props[k].name;
@@ -248,7 +251,8 @@ Strands readStrandsPly(const std::string& path) {
         }
       }
       if (e.name == "vertex") {
-        verts.emplace_back(float(vals[size_t(ix)]), float(vals[size_t(iy)]), float(vals[size_t(iz)]));
+        verts.emplace_back(float(vals[size_t(ix)]), float(vals[size_t(iy)]),
+                           float(vals[size_t(iz)]));
         if (!verts.back().allFinite()) throw Error(path + ": non-finite PLY vertex");
       } else if (e.name == "edge") {
         edges.emplace_back(int64_t(vals[size_t(i1)]), int64_t(vals[size_t(i2)]));

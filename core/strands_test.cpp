@@ -56,11 +56,11 @@ TEST(Strands, DamagedHgsIsError) {
     writeFileAtomic(d.file("p.hgs"), c);
     return d.file("p.hgs");
   };
-  EXPECT_THROW(readStrands(patched(8, 2)), Error);            // version
-  EXPECT_THROW(readStrands(patched(12, 0xFFFFFFFF)), Error);  // numStrands huge
-  EXPECT_THROW(readStrands(patched(16, 0xFFFFFFF0)), Error);  // numPoints huge
-  EXPECT_THROW(readStrands(patched(20, 4)), Error);           // unknown flag
-  EXPECT_THROW(readStrands(patched(24, 3)), Error);           // counts no longer sum
+  EXPECT_THROW(readStrands(patched(8, 2)), Error);                    // version
+  EXPECT_THROW(readStrands(patched(12, 0xFFFFFFFF)), Error);          // numStrands huge
+  EXPECT_THROW(readStrands(patched(16, 0xFFFFFFF0)), Error);          // numPoints huge
+  EXPECT_THROW(readStrands(patched(20, 4)), Error);                   // unknown flag
+  EXPECT_THROW(readStrands(patched(24, 3)), Error);                   // counts no longer sum
   EXPECT_THROW(readStrands(patched(24 + 4 * 6, 0x7FC00000)), Error);  // NaN point
   std::string foreign = b;
   foreign[0] = 'X';

@@ -52,13 +52,17 @@ TEST(Pose, RoundTripAndValidation) {
   EXPECT_EQ(r.residual, p.residual);
   const Eigen::Vector3d q(3, 4, 5);
   EXPECT_LT((r.applyInverse(r.apply(q)) - q).norm(), 1e-12);
-  writeFileAtomic(d.file("r8.yaml"), "version: 1\nscale: 1\nrotation: [1,0,0,0,1,0,0,0]\ntranslation: [0,0,0]\n");
+  writeFileAtomic(d.file("r8.yaml"),
+                  "version: 1\nscale: 1\nrotation: [1,0,0,0,1,0,0,0]\ntranslation: [0,0,0]\n");
   EXPECT_THROW(readPose(d.file("r8.yaml")), Error);
-  writeFileAtomic(d.file("nr.yaml"), "version: 1\nscale: 1\nrotation: [2,0,0,0,1,0,0,0,1]\ntranslation: [0,0,0]\n");
+  writeFileAtomic(d.file("nr.yaml"),
+                  "version: 1\nscale: 1\nrotation: [2,0,0,0,1,0,0,0,1]\ntranslation: [0,0,0]\n");
   EXPECT_THROW(readPose(d.file("nr.yaml")), Error);
-  writeFileAtomic(d.file("ns.yaml"), "version: 1\nrotation: [1,0,0,0,1,0,0,0,1]\ntranslation: [0,0,0]\n");
+  writeFileAtomic(d.file("ns.yaml"),
+                  "version: 1\nrotation: [1,0,0,0,1,0,0,0,1]\ntranslation: [0,0,0]\n");
   EXPECT_THROW(readPose(d.file("ns.yaml")), Error);
-  writeFileAtomic(d.file("txt.yaml"), "version: 1\nscale: abc\nrotation: [1,0,0,0,1,0,0,0,1]\ntranslation: [0,0,0]\n");
+  writeFileAtomic(d.file("txt.yaml"),
+                  "version: 1\nscale: abc\nrotation: [1,0,0,0,1,0,0,0,1]\ntranslation: [0,0,0]\n");
   EXPECT_THROW(readPose(d.file("txt.yaml")), Error);
   writeFileAtomic(d.file("list.yaml"), "- 1\n- 2\n");
   EXPECT_THROW(readPose(d.file("list.yaml")), Error);
@@ -151,7 +155,8 @@ TEST(Camera, FileRoundTripAndValidation) {
   }
   EXPECT_EQ(r.find("090").azimuth_deg, 90);
   EXPECT_THROW(r.find("999"), Error);
-  writeFileAtomic(d.file("nocx.yaml"), "version: 1\ncameras:\n  - {view: '000', azimuth_deg: 0, cy: 3}\n");
+  writeFileAtomic(d.file("nocx.yaml"),
+                  "version: 1\ncameras:\n  - {view: '000', azimuth_deg: 0, cy: 3}\n");
   EXPECT_THROW(readCameras(d.file("nocx.yaml")), Error);
   try {
     readCameras(d.file("nocx.yaml"));

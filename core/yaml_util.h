@@ -58,7 +58,8 @@ inline double getNumberOr(const YAML::Node& map, const char* key, double dflt,
 }
 
 inline int getInt(const YAML::Node& n, const std::string& path, const std::string& field) {
-  if (!n || !n.IsScalar()) throw Error(path + ": field '" + field + "' is missing or not an integer");
+  if (!n || !n.IsScalar())
+    throw Error(path + ": field '" + field + "' is missing or not an integer");
   try {
     return n.as<int>();
   } catch (const YAML::Exception&) {
@@ -66,7 +67,8 @@ inline int getInt(const YAML::Node& n, const std::string& path, const std::strin
   }
 }
 
-inline std::string getString(const YAML::Node& n, const std::string& path, const std::string& field) {
+inline std::string getString(const YAML::Node& n, const std::string& path,
+                             const std::string& field) {
   if (!n || !n.IsScalar()) throw Error(path + ": field '" + field + "' is missing or not a string");
   return n.as<std::string>();
 }

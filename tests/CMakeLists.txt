@@ -29,3 +29,12 @@ add_dependencies(runtime_test ${_toys} hairgraph)
 gtest_discover_tests(runtime_test WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 60
                      PROPERTIES LABELS runtime TIMEOUT 300)
 add_subdirectory(e2e)
+
+# Style (label "style"): every tracked C++ file as .clang-format formats it
+# (`bash tools/format.sh` fixes what this lists).
+find_program(HAIRGRAPH_CLANG_FORMAT clang-format)
+if(HAIRGRAPH_CLANG_FORMAT)
+  add_test(NAME clang_format COMMAND bash ${CMAKE_SOURCE_DIR}/tools/format.sh --check
+           WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+  set_tests_properties(clang_format PROPERTIES LABELS style)
+endif()

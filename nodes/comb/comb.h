@@ -12,9 +12,9 @@
 namespace hairgraph {
 
 struct CombParams {
-  double lift = 0.5;    ///< step along the root normal before falling (world units)
-  double length = 25;   ///< length of the straight fall below the lift point (world units)
-  double step = 0.5;    ///< spacing of the points along the fall (world units)
+  double lift = 0.5;   ///< step along the root normal before falling (world units)
+  double length = 25;  ///< length of the straight fall below the lift point (world units)
+  double step = 0.5;   ///< spacing of the points along the fall (world units)
 };
 
 struct CombStats {

@@ -29,7 +29,7 @@ TEST(Comb, OneStraightStrandPerRootInOrder) {
     EXPECT_TRUE(q[0].isApprox(roots[i].cast<float>()));
     const Vector3d top = roots[i] + normals[i].normalized();
     EXPECT_NEAR((q[1].cast<double>() - top).norm(), 0, 1e-5);  // a unit step along the normal
-    for (size_t k = 2; k < s.size(i); ++k) {  // then straight down, evenly
+    for (size_t k = 2; k < s.size(i); ++k) {                   // then straight down, evenly
       EXPECT_FLOAT_EQ(q[k].x(), q[1].x());
       EXPECT_FLOAT_EQ(q[k].z(), q[1].z());
       EXPECT_NEAR(q[k - 1].y() - q[k].y(), 0.5, 1e-5);

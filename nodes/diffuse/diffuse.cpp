@@ -2,10 +2,10 @@
 
 #include <hairgraph/node.h>
 
-#include <Eigen/Eigenvalues>
-#include <Eigen/Geometry>
 #include <embree3/rtcore.h>
 #include <tbb/parallel_for.h>
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 
 #include <algorithm>
 #include <chrono>
@@ -168,7 +168,8 @@ LaplaceStats cgSolve(const GridFrame& f, const std::vector<uint8_t>& label,
     });
     std::array<float, 6> alpha{};
     for (int q = 0; q < 6; ++q)
-      alpha[size_t(q)] = active[size_t(q)] && pap[size_t(q)] > 0 ? float(rz[size_t(q)] / pap[size_t(q)]) : 0.f;
+      alpha[size_t(q)] =
+          active[size_t(q)] && pap[size_t(q)] > 0 ? float(rz[size_t(q)] / pap[size_t(q)]) : 0.f;
     Acc12 sums = reduceN<Acc12>(n, [&](size_t u, Acc12& a) {
       const float inv = diag[u] > 0 ? 1.f / diag[u] : 0.f;
       for (int q = 0; q < 6; ++q) {
@@ -189,7 +190,8 @@ LaplaceStats cgSolve(const GridFrame& f, const std::vector<uint8_t>& label,
     ++it;
     if (st.relative_residual <= tol) break;
     forBlocks(n, [&](size_t u) {
-      for (int q = 0; q < 6; ++q) p[u][size_t(q)] = z[u][size_t(q)] + beta[size_t(q)] * p[u][size_t(q)];
+      for (int q = 0; q < 6; ++q)
+        p[u][size_t(q)] = z[u][size_t(q)] + beta[size_t(q)] * p[u][size_t(q)];
     });
   }
   st.iterations = it;
@@ -256,9 +258,11 @@ LaplaceStats solveLaplace(const GridFrame& f, const std::vector<uint8_t>& label,
           for (int dz = 0; dz < 2; ++dz)
             for (int dy = 0; dy < 2; ++dy)
               for (int dx = 0; dx < 2; ++dx) {
-                const size_t cidx = c.index(dx ? hi[0] : lo[0], dy ? hi[1] : lo[1], dz ? hi[2] : lo[2]);
+                const size_t cidx =
+                    c.index(dx ? hi[0] : lo[0], dy ? hi[1] : lo[1], dz ? hi[2] : lo[2]);
                 if (cl[cidx] == kExcluded) continue;
-                const float wt = (dx ? w[0] : 1 - w[0]) * (dy ? w[1] : 1 - w[1]) * (dz ? w[2] : 1 - w[2]);
+                const float wt =
+                    (dx ? w[0] : 1 - w[0]) * (dy ? w[1] : 1 - w[1]) * (dz ? w[2] : 1 - w[2]);
                 for (int q = 0; q < 6; ++q) sum[size_t(q)] += wt * cv[cidx][size_t(q)];
                 ws += wt;
               }
@@ -300,24 +304,25 @@ std::vector<Eigen::Vector3f> meshVoxelNormals(const GridFrame& f, const TriMesh&
   std::vector<Eigen::Vector3d> sum(f.size(), Eigen::Vector3d::Zero());
   std::vector<size_t> cells;
   const double step = f.voxel / 3.0;
-  forTriangles(mesh, [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
-    Eigen::Vector3d nrm = (b - a).cross(c - a);
-    if (nrm.norm() < 1e-20) return;
-    nrm.normalize();
-    const double edge = std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
-    const int n = std::max(1, int(std::ceil(edge / step)));
-    cells.clear();
-    for (int s = 0; s <= n; ++s)
-      for (int t = 0; s + t <= n; ++t) {
-        const Eigen::Vector3d p = a + (b - a) * (double(s) / n) + (c - a) * (double(t) / n);
-        const Eigen::Vector3d v = f.toVoxel(p).array().round();
-        const int i = int(v.x()), j = int(v.y()), k = int(v.z());
-        if (f.inside(i, j, k)) cells.push_back(f.index(i, j, k));
-      }
-    std::sort(cells.begin(), cells.end());
-    cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
-    for (size_t cidx : cells) sum[cidx] += nrm;  // each crossing triangle counts once
-  });
+  forTriangles(
+      mesh, [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+        Eigen::Vector3d nrm = (b - a).cross(c - a);
+        if (nrm.norm() < 1e-20) return;
+        nrm.normalize();
+        const double edge = std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
+        const int n = std::max(1, int(std::ceil(edge / step)));
+        cells.clear();
+        for (int s = 0; s <= n; ++s)
+          for (int t = 0; s + t <= n; ++t) {
+            const Eigen::Vector3d p = a + (b - a) * (double(s) / n) + (c - a) * (double(t) / n);
+            const Eigen::Vector3d v = f.toVoxel(p).array().round();
+            const int i = int(v.x()), j = int(v.y()), k = int(v.z());
+            if (f.inside(i, j, k)) cells.push_back(f.index(i, j, k));
+          }
+        std::sort(cells.begin(), cells.end());
+        cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
+        for (size_t cidx : cells) sum[cidx] += nrm;  // each crossing triangle counts once
+      });
   std::vector<Eigen::Vector3f> out(f.size(), Eigen::Vector3f::Zero());
   for (size_t i = 0; i < f.size(); ++i)
     if (sum[i].norm() > 1e-9) out[i] = sum[i].normalized().cast<float>();
@@ -333,23 +338,24 @@ std::vector<uint8_t> insideMesh(const GridFrame& f, const TriMesh& mesh,
   Eigen::AlignedBox3d box;
   {
     // Vertices per triangle keep polygon fans simple (the head is ~50k triangles).
-    forTriangles(mesh, [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
-      for (const auto* p : {&a, &b, &c}) {
-        tris.push_back(uint32_t(verts.size() / 3));
-        for (int d = 0; d < 3; ++d) verts.push_back(float((*p)[d]));
-        box.extend(*p);
-      }
-    });
+    forTriangles(mesh,
+                 [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+                   for (const auto* p : {&a, &b, &c}) {
+                     tris.push_back(uint32_t(verts.size() / 3));
+                     for (int d = 0; d < 3; ++d) verts.push_back(float((*p)[d]));
+                     box.extend(*p);
+                   }
+                 });
   }
   RTCDevice dev = rtcNewDevice(nullptr);
   if (!dev) throw Error("diffuse: cannot create an Embree device");
   RTCScene scene = rtcNewScene(dev);
   RTCGeometry geom = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
   const size_t nv = verts.size() / 3, nt = tris.size() / 3;
-  auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0,
-                                                         RTC_FORMAT_FLOAT3, 3 * sizeof(float), nv + 1));
-  auto* ib = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0,
-                                                            RTC_FORMAT_UINT3, 3 * sizeof(uint32_t), nt));
+  auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(
+      geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), nv + 1));
+  auto* ib = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(
+      geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(uint32_t), nt));
   std::copy(verts.begin(), verts.end(), vb);
   std::copy(tris.begin(), tris.end(), ib);
   rtcCommitGeometry(geom);
@@ -369,7 +375,8 @@ std::vector<uint8_t> insideMesh(const GridFrame& f, const TriMesh& mesh,
             // where a ray could slip between two triangles.
             dirs.push_back(Eigen::Vector3f(float(x) + 0.0137f * float(y - z) + 0.0071f,
                                            float(y) + 0.0113f * float(z - x) + 0.0053f,
-                                           float(z) + 0.0091f * float(x - y) + 0.0037f).normalized());
+                                           float(z) + 0.0091f * float(x - y) + 0.0037f)
+                               .normalized());
   const Eigen::AlignedBox3d grown(box.min() - Eigen::Vector3d::Constant(f.voxel),
                                   box.max() + Eigen::Vector3d::Constant(f.voxel));
   auto rayTest = [&](const Eigen::Vector3d& p, RTCIntersectContext& ctx) -> uint8_t {
@@ -462,8 +469,10 @@ DiffuseResult diffuseOrientation(const GridFrame& f, const std::vector<float>& h
   res.known.assign(f.size(), 0);
   for (size_t i = 0; i < f.size(); ++i) {
     Eigen::Vector3f d = Eigen::Vector3f::Zero();
-    if (in_hull[i] && orientation[i].squaredNorm() > 0) d = orientation[i].normalized();
-    else if (res.growth[i]) d = gn[i];
+    if (in_hull[i] && orientation[i].squaredNorm() > 0)
+      d = orientation[i].normalized();
+    else if (res.growth[i])
+      d = gn[i];
     if (d.squaredNorm() > 0) {
       label[i] = kKnown;
       values[i] = outerProduct(d);
@@ -517,8 +526,10 @@ DiffuseResult diffuseOrientation(const GridFrame& f, const std::vector<float>& h
   t0 = std::chrono::steady_clock::now();
   res.orientation.assign(f.size(), Eigen::Vector3f::Zero());
   tbb::parallel_for(size_t(0), f.size(), [&](size_t i) {
-    if (res.known[i]) res.orientation[i] = known_dir[i];
-    else if (filled[i]) res.orientation[i] = tensorOrientation(values[i], p.largest);
+    if (res.known[i])
+      res.orientation[i] = known_dir[i];
+    else if (filled[i])
+      res.orientation[i] = tensorOrientation(values[i], p.largest);
   });
   res.seconds_eigen = since(t0);
   return res;

@@ -52,11 +52,11 @@ std::vector<uint8_t> insideMesh(const GridFrame& frame, const TriMesh& mesh,
                                 const std::vector<uint8_t>& where = {}, int max_escapes = 4);
 
 struct DiffuseParams {
-  double tolerance = 1e-4;    ///< CG relative residual
+  double tolerance = 1e-4;  ///< CG relative residual
   int max_iterations = 5000;
-  bool largest = true;        ///< eigenvector of the largest eigenvalue (false: the paper's "smallest")
-  int max_escapes = 4;        ///< inside-head test, of 26 rays
-  bool cascade = true;        ///< coarse-grid initial guess
+  bool largest = true;  ///< eigenvector of the largest eigenvalue (false: the paper's "smallest")
+  int max_escapes = 4;  ///< inside-head test, of 26 rays
+  bool cascade = true;  ///< coarse-grid initial guess
 };
 
 struct DiffuseResult {

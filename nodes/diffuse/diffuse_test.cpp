@@ -47,7 +47,8 @@ TriMesh uvSphere(double r, int slices, int stacks, bool open_bottom = false) {
 }
 
 double angleDeg(const Eigen::Vector3f& a, const Eigen::Vector3f& b) {
-  return std::acos(std::min(1.0, double(std::abs(a.normalized().dot(b.normalized()))))) * 180 / M_PI;
+  return std::acos(std::min(1.0, double(std::abs(a.normalized().dot(b.normalized()))))) * 180 /
+         M_PI;
 }
 
 }  // namespace
@@ -86,7 +87,8 @@ TEST(Diffuse, ConstantFieldIsExactAndDirichletFixed) {
       EXPECT_EQ(v[i], known_before[i]);
     }
     if (label[i] == kUnknown)
-      for (int q = 0; q < 6; ++q) err = std::max(err, double(std::abs(v[i][size_t(q)] - t[size_t(q)])));
+      for (int q = 0; q < 6; ++q)
+        err = std::max(err, double(std::abs(v[i][size_t(q)] - t[size_t(q)])));
   }
   EXPECT_LT(err, 1e-4);
 }
@@ -100,7 +102,8 @@ TEST(Diffuse, LinearFieldBetweenTwoFacesIsLinear) {
     for (int j = 0; j < f.ny; ++j)
       for (int i : {0, f.nx - 1}) {
         label[f.index(i, j, k)] = kKnown;
-        v[f.index(i, j, k)] = Tensor6{float(i) / (f.nx - 1), 1.f - float(i) / (f.nx - 1), 0, 0, 0, 0.5f};
+        v[f.index(i, j, k)] =
+            Tensor6{float(i) / (f.nx - 1), 1.f - float(i) / (f.nx - 1), 0, 0, 0, 0.5f};
       }
   for (bool cascade : {false, true}) {
     auto w = v;
@@ -119,7 +122,8 @@ TEST(Diffuse, LinearFieldBetweenTwoFacesIsLinear) {
 }
 
 TEST(Diffuse, LinearFieldFromShellIsReproduced) {
-  // A linear function is discrete-harmonic: Dirichlet values of a*p + b on the shell give it back inside.
+  // A linear function is discrete-harmonic: Dirichlet values of a*p + b on the shell give it back
+  // inside.
   GridFrame f = boxFrame(30, 24, 20);
   std::vector<uint8_t> label(f.size(), kUnknown);
   std::vector<Tensor6> v(f.size(), Tensor6{});
@@ -226,8 +230,10 @@ TEST(Diffuse, FullNodeOnSphereShell) {
   TriMesh head = uvSphere(12.0, 48, 24);
   TriMesh growth;
   {
-    auto a = growth.add_vertex(TriMesh::Point(-3, 12.5, -3)), b = growth.add_vertex(TriMesh::Point(3, 12.5, -3));
-    auto c = growth.add_vertex(TriMesh::Point(3, 12.5, 3)), d = growth.add_vertex(TriMesh::Point(-3, 12.5, 3));
+    auto a = growth.add_vertex(TriMesh::Point(-3, 12.5, -3)),
+         b = growth.add_vertex(TriMesh::Point(3, 12.5, -3));
+    auto c = growth.add_vertex(TriMesh::Point(3, 12.5, 3)),
+         d = growth.add_vertex(TriMesh::Point(-3, 12.5, 3));
     growth.add_face(a, c, b);
     growth.add_face(a, d, c);
   }
@@ -266,7 +272,9 @@ TEST(Diffuse, PaperSizeGridTiming) {
   std::vector<Eigen::Vector3f> orient(f.size(), Eigen::Vector3f::Zero());
   auto inEll = [&](int i, int j, int k) {
     const Eigen::Vector3d p = f.center(i, j, k);
-    return (p.x() / 44) * (p.x() / 44) + (p.y() / 32.5) * (p.y() / 32.5) + (p.z() / 32.5) * (p.z() / 32.5) < 1;
+    return (p.x() / 44) * (p.x() / 44) + (p.y() / 32.5) * (p.y() / 32.5) +
+               (p.z() / 32.5) * (p.z() / 32.5) <
+           1;
   };
   for (int k = 0; k < f.nz; ++k)
     for (int j = 0; j < f.ny; ++j)
@@ -278,7 +286,8 @@ TEST(Diffuse, PaperSizeGridTiming) {
           outer = outer || !inEll(i + d, j, k) || !inEll(i, j + d, k) || !inEll(i, j, k + d);
         if (outer) {
           const Eigen::Vector3d p = f.center(i, j, k);
-          orient[f.index(i, j, k)] = Eigen::Vector3f(float(-p.z()), -40.f, float(p.x())).normalized();
+          orient[f.index(i, j, k)] =
+              Eigen::Vector3f(float(-p.z()), -40.f, float(p.x())).normalized();
         }
       }
   TriMesh head = uvSphere(20.0, 64, 32);
@@ -286,9 +295,10 @@ TEST(Diffuse, PaperSizeGridTiming) {
   auto t0 = std::chrono::steady_clock::now();
   DiffuseResult r = diffuseOrientation(f, hull, orient, growth, head, DiffuseParams{});
   const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("90x67x67: %zu unknowns, %d iterations, residual %.1e, total %.3f s (growth %.3f, "
-              "inside %.3f, solve %.3f, eigen %.3f)\n",
-              r.stats.unknowns, r.stats.iterations, r.stats.relative_residual, sec, r.seconds_growth,
-              r.seconds_inside, r.seconds_solve, r.seconds_eigen);
+  std::printf(
+      "90x67x67: %zu unknowns, %d iterations, residual %.1e, total %.3f s (growth %.3f, "
+      "inside %.3f, solve %.3f, eigen %.3f)\n",
+      r.stats.unknowns, r.stats.iterations, r.stats.relative_residual, sec, r.seconds_growth,
+      r.seconds_inside, r.seconds_solve, r.seconds_eigen);
   EXPECT_LE(r.stats.relative_residual, 1e-4);
 }

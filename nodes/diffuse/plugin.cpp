@@ -22,16 +22,37 @@ const NodeSpec& spec() {
         "voxels (oriented outer voxels and growth voxels, Dirichlet) through the hull by "
         "conjugate gradients on the Laplace equation; each tensor's principal eigenvector is "
         "the orientation. Writes hull, orientation, known, inside_head.";
-    n.inputs = {{"grid", port::kGrid, "the orient3d node's grid (hull, orientation)", false, false, ""},
-                {"growth", port::kMesh, "growth mesh posed into the world frame (pose.growth)", false, false, ""},
-                {"head", port::kMesh, "head mesh posed into the world frame (pose.head)", false, false, ""}};
-    n.outputs = {{"grid", port::kGrid, "grids hull, orientation, known, inside_head", false, false, ".vdb"}};
+    n.inputs = {
+        {"grid", port::kGrid, "the orient3d node's grid (hull, orientation)", false, false, ""},
+        {"growth", port::kMesh, "growth mesh posed into the world frame (pose.growth)", false,
+         false, ""},
+        {"head", port::kMesh, "head mesh posed into the world frame (pose.head)", false, false,
+         ""}};
+    n.outputs = {
+        {"grid", port::kGrid, "grids hull, orientation, known, inside_head", false, false, ".vdb"}};
     n.params = {
-        {"tolerance", ParamType::Float, "1e-4", 1e-12, 0.1, "conjugate-gradient relative residual", {}},
-        {"eigenvector", ParamType::String, "largest", -1e300, 1e300,
-         "eigenvector of D D^T taken as orientation: largest (correct) or smallest (as the paper prints)",
+        {"tolerance",
+         ParamType::Float,
+         "1e-4",
+         1e-12,
+         0.1,
+         "conjugate-gradient relative residual",
+         {}},
+        {"eigenvector",
+         ParamType::String,
+         "largest",
+         -1e300,
+         1e300,
+         "eigenvector of D D^T taken as orientation: largest (correct) or smallest (as the paper "
+         "prints)",
          {"largest", "smallest"}},
-        {"max_escapes", ParamType::Int, "4", 0, 25, "inside-head test: at most this many of 26 rays may miss the head", {}},
+        {"max_escapes",
+         ParamType::Int,
+         "4",
+         0,
+         25,
+         "inside-head test: at most this many of 26 rays may miss the head",
+         {}},
     };
     return n;
   }();
@@ -48,15 +69,19 @@ void run(NodeContext& ctx) {
   const auto& orient = grid.vector("orientation");
   TriMesh growth = readMesh(ctx.input("growth"));
   TriMesh head = readMesh(ctx.input("head"));
-  if (growth.n_faces() == 0) throw Error("diffuse: growth mesh " + ctx.input("growth") + " has no faces");
+  if (growth.n_faces() == 0)
+    throw Error("diffuse: growth mesh " + ctx.input("growth") + " has no faces");
   ctx.progress(0.1, "diffusing");
   DiffuseResult r = diffuseOrientation(grid.frame, hull, orient, growth, head, p);
   size_t growth_in = 0;
   for (auto g : r.growth) growth_in += g;
   if (growth_in == 0)
-    ctx.warn("diffuse: the growth mesh crosses no voxel of the grid (is it posed into the world frame?)");
+    ctx.warn(
+        "diffuse: the growth mesh crosses no voxel of the grid (is it posed into the world "
+        "frame?)");
   if (r.stats.relative_residual > p.tolerance)
-    ctx.warn("diffuse: conjugate gradients stopped at residual " + std::to_string(r.stats.relative_residual));
+    ctx.warn("diffuse: conjugate gradients stopped at residual " +
+             std::to_string(r.stats.relative_residual));
 
   GridSet out;
   out.frame = grid.frame;
@@ -83,7 +108,7 @@ void run(NodeContext& ctx) {
 }  // namespace hairgraph
 
 HAIRGRAPH_NODE_ENTRY {
-  static const hairgraph::NodeDescriptor d{hairgraph::kAbiVersion, "diffuse", 1,
-                                           &hairgraph::spec, &hairgraph::run};
+  static const hairgraph::NodeDescriptor d{hairgraph::kAbiVersion, "diffuse", 1, &hairgraph::spec,
+                                           &hairgraph::run};
   return &d;
 }

@@ -2,8 +2,8 @@
 // (samples/<style>/ from tools/synth). Skipped when the captures are absent. Prints the
 // figures that the nodes' READMEs quote; asserts the targets.
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-#include "hairgraph/paths.h"
 #include "diffuse.h"
+#include "hairgraph/paths.h"
 #include "hull.h"
 #include "orient2d.h"
 #include "orient3d.h"
@@ -37,7 +37,7 @@ struct Capture {
   std::vector<OrientView> truth_orient;  // truth 2D maps
   std::vector<OrientView> gabor_orient;  // orient2d on the photos (truth masks)
   Pose pose;
-  Strands strands;  // world
+  Strands strands;       // world
   TriMesh head, growth;  // world
 };
 
@@ -82,7 +82,8 @@ bool loadCapture(const std::string& style, Capture& c, bool gabor) {
   c.pose = readPose(t + "pose.yaml");
   c.strands = truth::toWorld(truth::readUscData(t + "strands.data"), c.pose);
   c.head = posed(readMesh(t + "head.obj"), c.pose);
-  c.growth = posed(readMesh(std::string(HAIRGRAPH_SOURCE_DIR) + "/assets/ict/growth_mesh.obj"), c.pose);
+  c.growth =
+      posed(readMesh(std::string(HAIRGRAPH_SOURCE_DIR) + "/assets/ict/growth_mesh.obj"), c.pose);
   return !c.masks.empty();
 }
 
@@ -125,15 +126,18 @@ TEST_P(Quality, HullOrient3dDiffuse) {
             double a = std::abs(double(g.angle.at<float>(r, col)) - t.angle.at<float>(r, col));
             a = std::min(a, M_PI - a) * 180 / M_PI;
             d.push_back(a);
-            double m = std::abs(M_PI - double(g.angle.at<float>(r, col)) - t.angle.at<float>(r, col));
+            double m =
+                std::abs(M_PI - double(g.angle.at<float>(r, col)) - t.angle.at<float>(r, col));
             m = std::fmod(m, M_PI);
             dm.push_back(std::min(m, M_PI - m) * 180 / M_PI);
             wsum += g.confidence.at<float>(r, col);
             werr += a * g.confidence.at<float>(r, col);
           }
-      std::printf("[%s] orient2d view %s (box %d): median 2D error %.1f deg, confidence-weighted "
-                  "mean %.1f deg; mirrored (pi - angle) median %.1f\n", GetParam().c_str(),
-                  c.masks[v].camera.view.c_str(), side, truth::median(d), werr / wsum, truth::median(dm));
+      std::printf(
+          "[%s] orient2d view %s (box %d): median 2D error %.1f deg, confidence-weighted "
+          "mean %.1f deg; mirrored (pi - angle) median %.1f\n",
+          GetParam().c_str(), c.masks[v].camera.view.c_str(), side, truth::median(d), werr / wsum,
+          truth::median(dm));
     }
   }
 
@@ -155,10 +159,11 @@ TEST_P(Quality, HullOrient3dDiffuse) {
       pts += size_t(tf.count[i]);
       if (h.hull[i]) in += size_t(tf.count[i]);
     }
-    std::printf("[%s] hull min_views %d: grid %dx%dx%d, IoU vs hair+covered head %.3f, vs hair "
-                "only %.3f, strand samples inside %.3f, %.3f s\n",
-                GetParam().c_str(), mv, h.frame.nx, h.frame.ny, h.frame.nz, iou_head, iou_hair,
-                double(in) / double(pts), sec);
+    std::printf(
+        "[%s] hull min_views %d: grid %dx%dx%d, IoU vs hair+covered head %.3f, vs hair "
+        "only %.3f, strand samples inside %.3f, %.3f s\n",
+        GetParam().c_str(), mv, h.frame.nx, h.frame.ny, h.frame.nz, iou_head, iou_hair,
+        double(in) / double(pts), sec);
     if (mv == HullParams{}.min_views) {
       hull = h;
       EXPECT_GT(double(in) / double(pts), 0.95);  // the hull keeps the hair
@@ -210,34 +215,43 @@ TEST_P(Quality, HullOrient3dDiffuse) {
       st.push_back(smoothOrientMap(c.truth_orient[v].orient, side));
       sg.push_back(smoothOrientMap(c.gabor_orient[v].orient, side));
     }
-    const Eigen::Vector3d centre = f.origin + 0.5 * f.voxel * Eigen::Vector3d(f.nx - 1, f.ny - 1, f.nz - 1);
+    const Eigen::Vector3d centre =
+        f.origin + 0.5 * f.voxel * Eigen::Vector3d(f.nx - 1, f.ny - 1, f.nz - 1);
     std::vector<double> e2d, e2d_in, dist_edge;
     for (size_t i = 0; i < f.size(); ++i) {
       if (!(hull.outer[i] && near.count[i] >= 4)) continue;
-      const int ii = int(i % size_t(f.nx)), jj = int((i / size_t(f.nx)) % size_t(f.ny)), kk = int(i / (size_t(f.nx) * f.ny));
+      const int ii = int(i % size_t(f.nx)), jj = int((i / size_t(f.nx)) % size_t(f.ny)),
+                kk = int(i / (size_t(f.nx) * f.ny));
       const Eigen::Vector3d pos = f.center(ii, jj, kk);
       for (size_t v = 0; v < c.truth_orient.size(); ++v) {
         const Camera& cam = c.truth_orient[v].camera;
         if (!((pos - centre).dot(cam.towardCamera()) > 0)) continue;
         const Eigen::Vector2d px = cam.project(pos);
         const int col = int(px.x()), row = int(px.y());
-        if (col < 0 || row < 0 || col >= cam.width || row >= cam.height || c.masks[v].mask.at<uint8_t>(row, col) < 128) continue;
+        if (col < 0 || row < 0 || col >= cam.width || row >= cam.height ||
+            c.masks[v].mask.at<uint8_t>(row, col) < 128)
+          continue;
         double a, b;
-        if (!sampleOrientation(st[v], px.x(), px.y(), &a) || !sampleOrientation(sg[v], px.x(), px.y(), &b)) continue;
+        if (!sampleOrientation(st[v], px.x(), px.y(), &a) ||
+            !sampleOrientation(sg[v], px.x(), px.y(), &b))
+          continue;
         double d = std::abs(a - b);
         d = std::min(d, M_PI - d) * 180 / M_PI;
         e2d.push_back(d);
       }
     }
-    std::printf("[%s] orient2d vs truth 2D at the projections of evaluated outer voxels: %zu samples, "
-                "median %.1f deg, p75 %.1f\n", GetParam().c_str(), e2d.size(), truth::median(e2d),
-                truth::percentile(e2d, 0.75));
+    std::printf(
+        "[%s] orient2d vs truth 2D at the projections of evaluated outer voxels: %zu samples, "
+        "median %.1f deg, p75 %.1f\n",
+        GetParam().c_str(), e2d.size(), truth::median(e2d), truth::percentile(e2d, 0.75));
   }
   Orient3dResult best, from_truth;
   for (const char* maps : {"truth", "orient2d"}) {
-    for (const char* w : {"confidence", "paper", "uniform", "confidence/point", "confidence/LS", "confidence/prior"}) {
+    for (const char* w : {"confidence", "paper", "uniform", "confidence/point", "confidence/LS",
+                          "confidence/prior"}) {
       Orient3dParams op;
-      const bool point = std::string(w) == "confidence/point", ls = std::string(w) == "confidence/LS";
+      const bool point = std::string(w) == "confidence/point",
+                 ls = std::string(w) == "confidence/LS";
       const bool prior = std::string(w) == "confidence/prior";
       op.weighting = parseWeighting(point || ls || prior ? "confidence" : w);
       if (prior) op.prior = true;
@@ -258,15 +272,17 @@ TEST_P(Quality, HullOrient3dDiffuse) {
             (std::abs(tdir.y()) > 0.5f ? steep : flat).push_back(e);
             (r.confidence[i] > 0.3f ? goodq : badq).push_back(e);
           }
-        std::printf("    truth |y| > 0.5: %zu voxels median %.1f; flatter: %zu median %.1f; "
-                    "confidence > 0.3: %zu median %.1f; lower: %zu median %.1f\n",
-                    steep.size(), truth::median(steep), flat.size(), truth::median(flat),
-                    goodq.size(), truth::median(goodq), badq.size(), truth::median(badq));
+        std::printf(
+            "    truth |y| > 0.5: %zu voxels median %.1f; flatter: %zu median %.1f; "
+            "confidence > 0.3: %zu median %.1f; lower: %zu median %.1f\n",
+            steep.size(), truth::median(steep), flat.size(), truth::median(flat), goodq.size(),
+            truth::median(goodq), badq.size(), truth::median(badq));
       }
-      std::printf("[%s] orient3d %-8s maps, weighting %-10s: %zu/%zu outer oriented, %zu near "
-                  "truth, median %.1f deg, p75 %.1f, %.3f s\n",
-                  GetParam().c_str(), maps, w, r.solved, r.outer, n, truth::median(err),
-                  truth::percentile(err, 0.75), sec);
+      std::printf(
+          "[%s] orient3d %-8s maps, weighting %-10s: %zu/%zu outer oriented, %zu near "
+          "truth, median %.1f deg, p75 %.1f, %.3f s\n",
+          GetParam().c_str(), maps, w, r.solved, r.outer, n, truth::median(err),
+          truth::percentile(err, 0.75), sec);
       if (std::string(w) != "confidence") continue;
       if (std::string(maps) == "truth") {
         from_truth = r;
@@ -284,8 +300,8 @@ TEST_P(Quality, HullOrient3dDiffuse) {
     DiffuseParams dp;
     dp.largest = largest;
     t0 = std::chrono::steady_clock::now();
-    DiffuseResult d = diffuseOrientation(f, hullf, run == 2 ? best.orientation : from_truth.orientation,
-                                         c.growth, c.head, dp);
+    DiffuseResult d = diffuseOrientation(
+        f, hullf, run == 2 ? best.orientation : from_truth.orientation, c.growth, c.head, dp);
     const double sec = since(t0);
     std::vector<double> err, err_all;
     for (size_t i = 0; i < f.size(); ++i) {
@@ -296,13 +312,14 @@ TEST_P(Quality, HullOrient3dDiffuse) {
     }
     size_t growth = 0, head = 0;
     for (size_t i = 0; i < f.size(); ++i) growth += d.growth[i], head += d.inside_head[i];
-    std::printf("[%s] diffuse (%s outer) eigenvector %-8s: interior voxels on strands %zu, median %.1f deg, "
-                "p75 %.1f; all hull voxels on strands median %.1f; %zu unknowns, %d CG it, "
-                "growth voxels %zu, head voxels %zu; %.3f s (inside %.3f, solve %.3f)\n",
-                GetParam().c_str(), src, largest ? "largest" : "smallest", err.size(),
-                truth::median(err), truth::percentile(err, 0.75), truth::median(err_all),
-                d.stats.unknowns, d.stats.iterations, growth, head, sec, d.seconds_inside,
-                d.seconds_solve);
+    std::printf(
+        "[%s] diffuse (%s outer) eigenvector %-8s: interior voxels on strands %zu, median %.1f "
+        "deg, "
+        "p75 %.1f; all hull voxels on strands median %.1f; %zu unknowns, %d CG it, "
+        "growth voxels %zu, head voxels %zu; %.3f s (inside %.3f, solve %.3f)\n",
+        GetParam().c_str(), src, largest ? "largest" : "smallest", err.size(), truth::median(err),
+        truth::percentile(err, 0.75), truth::median(err_all), d.stats.unknowns, d.stats.iterations,
+        growth, head, sec, d.seconds_inside, d.seconds_solve);
     if (run == 0) {
       EXPECT_LE(truth::median(err), 25.0);
     }

@@ -203,7 +203,8 @@ HullResult computeHull(const std::vector<MaskView>& in_views, const HullParams& 
     }
     const int n = 96;
     GridFrame cube = frameForBox(
-        Eigen::AlignedBox3d(Eigen::Vector3d::Constant(-reach), Eigen::Vector3d::Constant(reach)), n);
+        Eigen::AlignedBox3d(Eigen::Vector3d::Constant(-reach), Eigen::Vector3d::Constant(reach)),
+        n);
     std::vector<uint8_t> votes = countHairViews(cube, slabs);
     for (int k = 0; k < cube.nz; ++k)
       for (int j = 0; j < cube.ny; ++j)
@@ -225,7 +226,8 @@ HullResult computeHull(const std::vector<MaskView>& in_views, const HullParams& 
   if (tight.isEmpty())
     throw Error("hull: the visual hull is empty (masks disagree or erosion removed everything)");
   // Padding in voxels of the final grid; its voxel is close to the first one's.
-  const double pad = (p.padding + 0.5) * tight.sizes().maxCoeff() / std::max(1, p.resolution - 2 * p.padding - 1);
+  const double pad =
+      (p.padding + 0.5) * tight.sizes().maxCoeff() / std::max(1, p.resolution - 2 * p.padding - 1);
   tight.min() -= Eigen::Vector3d::Constant(pad);
   tight.max() += Eigen::Vector3d::Constant(pad);
   res.frame = frameForBox(tight, p.resolution);

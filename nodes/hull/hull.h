@@ -37,10 +37,11 @@ struct MaskView {
 
 struct HullParams {
   int resolution = 90;  ///< cells along the longest axis of the hair's bounding box
-  int min_views = 3;    ///< a voxel is in when it is hair in MORE than min_views views (count > min_views)
-  int erode = 2;        ///< erosion iterations (6-neighbour), then
-  int dilate = 2;       ///< dilation iterations
-  int padding = 2;      ///< empty voxels kept around the filled ones in the final grid
+  int min_views =
+      3;  ///< a voxel is in when it is hair in MORE than min_views views (count > min_views)
+  int erode = 2;    ///< erosion iterations (6-neighbour), then
+  int dilate = 2;   ///< dilation iterations
+  int padding = 2;  ///< empty voxels kept around the filled ones in the final grid
   /// Fill each mask's holes (not-hair regions that do not reach the image border) before
   /// voting: a visual hull is built from silhouettes, and a hole in a hair silhouette is a
   /// segmentation miss (shadowed hair) more often than a gap one can see through.

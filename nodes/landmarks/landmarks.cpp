@@ -66,7 +66,8 @@ struct BoxModel {
     Eigen::Vector2d c;
     double r;
     stats(p, &c, &r);
-    const Eigen::Vector2d bc((box.left() + box.right() + 1) * 0.5, (box.top() + box.bottom() + 1) * 0.5);
+    const Eigen::Vector2d bc((box.left() + box.right() + 1) * 0.5,
+                             (box.top() + box.bottom() + 1) * 0.5);
     m.offset = (bc - c) / r;
     m.ratio = (box.width()) / r;
     m.aspect = double(box.height()) / box.width();
@@ -79,11 +80,13 @@ struct BoxModel {
     const Eigen::Vector2d bc = c + offset * r;
     const double w = ratio * r, h = aspect * w;
     return dlib::rectangle(long(std::lround(bc.x() - 0.5 * w)), long(std::lround(bc.y() - 0.5 * h)),
-                           long(std::lround(bc.x() + 0.5 * w)) - 1, long(std::lround(bc.y() + 0.5 * h)) - 1);
+                           long(std::lround(bc.x() + 0.5 * w)) - 1,
+                           long(std::lround(bc.y() + 0.5 * h)) - 1);
   }
 };
 
-Points toPoints(const dlib::full_object_detection& d, double inv_scale, const Eigen::Vector2d& shift) {
+Points toPoints(const dlib::full_object_detection& d, double inv_scale,
+                const Eigen::Vector2d& shift) {
   Points p(d.num_parts());
   for (unsigned i = 0; i < d.num_parts(); ++i)
     p[i] = (Eigen::Vector2d(d.part(i).x() + 0.5, d.part(i).y() + 0.5) - shift) * inv_scale;
@@ -107,9 +110,12 @@ void preloadShapeModel(const std::string& path) { shapePredictor(path); }
 std::optional<LandmarkResult> detectLandmarks(const cv::Mat& image, const LandmarkOptions& opt) {
   const dlib::shape_predictor& sp = shapePredictor(opt.model);
   cv::Mat grey;
-  if (image.channels() == 3) cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
-  else if (image.channels() == 4) cv::cvtColor(image, grey, cv::COLOR_BGRA2GRAY);
-  else grey = image;
+  if (image.channels() == 3)
+    cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
+  else if (image.channels() == 4)
+    cv::cvtColor(image, grey, cv::COLOR_BGRA2GRAY);
+  else
+    grey = image;
   if (grey.depth() != CV_8U) grey.convertTo(grey, CV_8U, grey.depth() == CV_32F ? 255.0 : 1.0);
   if (!grey.isContinuous()) grey = grey.clone();
 
@@ -124,7 +130,8 @@ std::optional<LandmarkResult> detectLandmarks(const cv::Mat& image, const Landma
     faceDetector()(img, faces);
     // The most confident face: false positives on clothes can be larger than the face.
     for (const auto& r : faces)
-      if (r.detection_confidence > best_score) det = r.rect, det_scale = f, best_score = r.detection_confidence;
+      if (r.detection_confidence > best_score)
+        det = r.rect, det_scale = f, best_score = r.detection_confidence;
     if (!det.is_empty() || grey.rows > 1500) break;
   }
   if (det.is_empty()) return std::nullopt;
@@ -166,7 +173,8 @@ std::optional<LandmarkResult> detectLandmarks(const cv::Mat& image, const Landma
     const double a = zoom * opt.face_pixels / face_size;
     // crop pixel = a * photo pixel + b (photo's face centre near the crop centre, shifted)
     const Eigen::Vector2d b = Eigen::Vector2d(0.5 * S, 0.5 * S) + shift - a * c;
-    cv::Mat M = (cv::Mat_<double>(2, 3) << a, 0, b.x() - 0.5 + 0.5 * a, 0, a, b.y() - 0.5 + 0.5 * a);
+    cv::Mat M =
+        (cv::Mat_<double>(2, 3) << a, 0, b.x() - 0.5 + 0.5 * a, 0, a, b.y() - 0.5 + 0.5 * a);
     cv::warpAffine(grey, crop, M, crop.size(), a < 1 ? cv::INTER_AREA : cv::INTER_LINEAR,
                    cv::BORDER_REPLICATE);
     Points prev_crop(prev.size());
@@ -205,8 +213,10 @@ double landmarkRms(const Landmarks& a, const Landmarks& b) {
 
 cv::Mat drawLandmarks(const cv::Mat& image, const Landmarks& lm) {
   cv::Mat out;
-  if (image.channels() == 1) cv::cvtColor(image, out, cv::COLOR_GRAY2BGR);
-  else out = image.clone();
+  if (image.channels() == 1)
+    cv::cvtColor(image, out, cv::COLOR_GRAY2BGR);
+  else
+    out = image.clone();
   // Contours of the 68-point scheme: jaw, brows, nose, eyes (closed), lips (closed).
   const int ranges[][3] = {{0, 16, 0},  {17, 21, 0}, {22, 26, 0}, {27, 30, 0}, {30, 35, 1},
                            {36, 41, 1}, {42, 47, 1}, {48, 59, 1}, {60, 67, 1}};
@@ -218,7 +228,9 @@ cv::Mat drawLandmarks(const cv::Mat& image, const Landmarks& lm) {
     for (const auto& r : ranges) {
       for (int i = r[0]; i < r[1]; ++i)
         cv::line(out, pt(i), pt(i + 1), cv::Scalar(0, 255, 0), int(t), cv::LINE_AA, 4);
-      if (r[2]) cv::line(out, pt(r[1]), pt(r[0] == 30 ? 33 : r[0]), cv::Scalar(0, 255, 0), int(t), cv::LINE_AA, 4);
+      if (r[2])
+        cv::line(out, pt(r[1]), pt(r[0] == 30 ? 33 : r[0]), cv::Scalar(0, 255, 0), int(t),
+                 cv::LINE_AA, 4);
     }
   }
   for (size_t i = 0; i < lm.points.size(); ++i)
@@ -230,7 +242,8 @@ std::string noFaceMessage(const std::string& view, const std::string& image_path
   return "landmarks[" + view + "]: no face found in " + image_path +
          " (dlib's HOG frontal face detector). Give the landmarks by hand: put " + view +
          ".landmarks.yaml in the capture folder (it overrides detection), in the form "
-         "{version: 1, view: \"" + view +
+         "{version: 1, view: \"" +
+         view +
          "\", confidence: 1, points: [[col, row], ... 68 points]} - pixels of the photo at "
          "working height, dlib's 68-point (iBUG) order - or leave this view out of the "
          "landmarks node's views.";

@@ -16,9 +16,9 @@ namespace hairgraph {
 constexpr const char* kDefaultShapeModel = "/usr/share/dlib/shape_predictor_68_face_landmarks.dat";
 
 struct LandmarkOptions {
-  int jitter_crops = 64;       ///< frames of the "video"; 0 = one shot on the detection
-  double max_shift = 0.06;     ///< translation jitter, fraction of the face size
-  double min_zoom = 0.8;       ///< zoom jitter range (face size in the crop / nominal)
+  int jitter_crops = 64;    ///< frames of the "video"; 0 = one shot on the detection
+  double max_shift = 0.06;  ///< translation jitter, fraction of the face size
+  double min_zoom = 0.8;    ///< zoom jitter range (face size in the crop / nominal)
   double max_zoom = 1.25;
   double face_pixels = 220.0;  ///< nominal face-box size in a crop
   unsigned seed = 1;           ///< jitter sequence (deterministic)
@@ -26,10 +26,10 @@ struct LandmarkOptions {
 };
 
 struct LandmarkResult {
-  Landmarks landmarks;      ///< 68 points in the photo's pixels, confidence set
-  cv::Rect2d face;          ///< detector's face rectangle
-  double spread = 0.0;      ///< median per-point spread over the frames, fraction of face size
-  Landmarks single_shot;    ///< the shape predictor's answer on the detection alone
+  Landmarks landmarks;    ///< 68 points in the photo's pixels, confidence set
+  cv::Rect2d face;        ///< detector's face rectangle
+  double spread = 0.0;    ///< median per-point spread over the frames, fraction of face size
+  Landmarks single_shot;  ///< the shape predictor's answer on the detection alone
 };
 
 /// Detects the largest face and its landmarks in an 8-bit BGR (or grey) image. Returns

@@ -47,8 +47,8 @@ TEST(Landmarks, RealPhoto) {
   for (const auto& p : lm.points) EXPECT_TRUE(grown.contains(cv::Point2d(p.x(), p.y())));
   EXPECT_GT(lm.confidence, 0.5);
   std::cout << "astronaut: face " << r->face.width << " px, spread " << r->spread
-            << " of face, confidence " << lm.confidence
-            << ", video vs single shot RMS " << landmarkRms(lm, r->single_shot) << " px\n";
+            << " of face, confidence " << lm.confidence << ", video vs single shot RMS "
+            << landmarkRms(lm, r->single_shot) << " px\n";
   EXPECT_LT(landmarkRms(lm, r->single_shot), 0.05 * r->face.width);
   if (const char* out = std::getenv("HAIRGRAPH_LANDMARK_PICTURE"))
     cv::imwrite(out, drawLandmarks(img, lm));

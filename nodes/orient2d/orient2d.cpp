@@ -3,11 +3,11 @@
 
 #include <hairgraph/node.h>
 
-#include <Eigen/SVD>
-#include <opencv2/imgproc.hpp>
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
+#include <Eigen/SVD>
+#include <opencv2/imgproc.hpp>
 
 #include <immintrin.h>
 
@@ -72,13 +72,10 @@ __attribute__((always_inline)) inline void convolveRow(const float* __restrict i
 
 // For columns [0, m) of a chunk: F_theta = |sum_r W[theta][r] basis_r| (or |basis_theta| when
 // direct), then argmax and eq. 3's confidence.
-__attribute__((always_inline)) inline void reduceChunk(const float* __restrict basis,
-                                                       size_t basis_stride, const float* __restrict W,
-                                                       int R, int n, bool direct, int m,
-                                                       float* __restrict resp,
-                                                       float* __restrict best,
-                                                       float* __restrict best_idx,
-                                                       float* __restrict conf) {
+__attribute__((always_inline)) inline void reduceChunk(
+    const float* __restrict basis, size_t basis_stride, const float* __restrict W, int R, int n,
+    bool direct, int m, float* __restrict resp, float* __restrict best, float* __restrict best_idx,
+    float* __restrict conf) {
   for (int t = 0; t < n; ++t) {
     float* __restrict f = resp + t * kChunk;
     if (direct) {
@@ -224,16 +221,28 @@ __attribute__((target("avx2,fma"))) void convolveRowAvx2T(const float* in, size_
   const int KK = K * K;
   int r = 0;
   for (; r + 6 <= R; r += 6)
-    convolveBlock<Sym, 6>(in, in_stride, taps + r * KK, K, xs, xe, out + r * out_stride, out_stride);
+    convolveBlock<Sym, 6>(in, in_stride, taps + r * KK, K, xs, xe, out + r * out_stride,
+                          out_stride);
   const float* t = taps + r * KK;
   float* o = out + r * out_stride;
   switch (R - r) {
-    case 5: convolveBlock<Sym, 5>(in, in_stride, t, K, xs, xe, o, out_stride); break;
-    case 4: convolveBlock<Sym, 4>(in, in_stride, t, K, xs, xe, o, out_stride); break;
-    case 3: convolveBlock<Sym, 3>(in, in_stride, t, K, xs, xe, o, out_stride); break;
-    case 2: convolveBlock<Sym, 2>(in, in_stride, t, K, xs, xe, o, out_stride); break;
-    case 1: convolveBlock<Sym, 1>(in, in_stride, t, K, xs, xe, o, out_stride); break;
-    default: break;
+    case 5:
+      convolveBlock<Sym, 5>(in, in_stride, t, K, xs, xe, o, out_stride);
+      break;
+    case 4:
+      convolveBlock<Sym, 4>(in, in_stride, t, K, xs, xe, o, out_stride);
+      break;
+    case 3:
+      convolveBlock<Sym, 3>(in, in_stride, t, K, xs, xe, o, out_stride);
+      break;
+    case 2:
+      convolveBlock<Sym, 2>(in, in_stride, t, K, xs, xe, o, out_stride);
+      break;
+    case 1:
+      convolveBlock<Sym, 1>(in, in_stride, t, K, xs, xe, o, out_stride);
+      break;
+    default:
+      break;
   }
 }
 
@@ -264,13 +273,15 @@ __attribute__((target("avx2,fma"), always_inline)) inline __m256 confidenceAvx2(
   // times the throughput of vsqrtps.
   __m256 c0 = _mm256_setzero_ps(), c1 = _mm256_setzero_ps();
   __m256 tv = _mm256_setzero_ps();
-  const __m256 one = _mm256_set1_ps(1.f), half = _mm256_set1_ps(0.5f), three_halves = _mm256_set1_ps(1.5f);
+  const __m256 one = _mm256_set1_ps(1.f), half = _mm256_set1_ps(0.5f),
+               three_halves = _mm256_set1_ps(1.5f);
   const __m256 tiny = _mm256_set1_ps(1e-30f);
   for (int t = 0; t < n; ++t) {
-    const __m256 diff = _mm256_max_ps(_mm256_sub_ps(best, _mm256_loadu_ps(resp + t * 8)),
-                                      _mm256_setzero_ps());
+    const __m256 diff =
+        _mm256_max_ps(_mm256_sub_ps(best, _mm256_loadu_ps(resp + t * 8)), _mm256_setzero_ps());
     __m256 y = _mm256_rsqrt_ps(_mm256_max_ps(diff, tiny));
-    y = _mm256_mul_ps(y, _mm256_fnmadd_ps(_mm256_mul_ps(half, diff), _mm256_mul_ps(y, y), three_halves));
+    y = _mm256_mul_ps(
+        y, _mm256_fnmadd_ps(_mm256_mul_ps(half, diff), _mm256_mul_ps(y, y), three_halves));
     const __m256 root = _mm256_mul_ps(diff, y);
     const __m256 d = _mm256_andnot_ps(sign, _mm256_sub_ps(tv, idx));
     const __m256 dist = _mm256_min_ps(d, _mm256_sub_ps(nf, d));
@@ -294,7 +305,8 @@ __attribute__((target("avx2,fma"))) void reduceChunkAvx2(const float* basis, siz
   for (int x = 0; x < m; x += 8) {
     __m256 best = _mm256_set1_ps(-1.f), idx = _mm256_setzero_ps();
     if (direct) {
-      for (int t = 0; t < n; ++t) takeResponse(_mm256_loadu_ps(basis + t * basis_stride + x), t, resp, best, idx);
+      for (int t = 0; t < n; ++t)
+        takeResponse(_mm256_loadu_ps(basis + t * basis_stride + x), t, resp, best, idx);
     } else {
       int t = 0;
       for (; t + 8 <= n; t += 8) {
@@ -347,16 +359,28 @@ __attribute__((target("avx2,fma"), always_inline)) inline void applyDistinctTaps
 __attribute__((target("avx2,fma"), always_inline)) inline void applyFilters(
     const __m256* sums, int T, const float* taps, int R, float* out, size_t out_stride, int x) {
   int r = 0;
-  for (; r + 6 <= R; r += 6) applyDistinctTaps<6>(sums, T, taps + r * T, out + r * out_stride, out_stride, x);
+  for (; r + 6 <= R; r += 6)
+    applyDistinctTaps<6>(sums, T, taps + r * T, out + r * out_stride, out_stride, x);
   const float* t = taps + r * T;
   float* o = out + r * out_stride;
   switch (R - r) {
-    case 5: applyDistinctTaps<5>(sums, T, t, o, out_stride, x); break;
-    case 4: applyDistinctTaps<4>(sums, T, t, o, out_stride, x); break;
-    case 3: applyDistinctTaps<3>(sums, T, t, o, out_stride, x); break;
-    case 2: applyDistinctTaps<2>(sums, T, t, o, out_stride, x); break;
-    case 1: applyDistinctTaps<1>(sums, T, t, o, out_stride, x); break;
-    default: break;
+    case 5:
+      applyDistinctTaps<5>(sums, T, t, o, out_stride, x);
+      break;
+    case 4:
+      applyDistinctTaps<4>(sums, T, t, o, out_stride, x);
+      break;
+    case 3:
+      applyDistinctTaps<3>(sums, T, t, o, out_stride, x);
+      break;
+    case 2:
+      applyDistinctTaps<2>(sums, T, t, o, out_stride, x);
+      break;
+    case 1:
+      applyDistinctTaps<1>(sums, T, t, o, out_stride, x);
+      break;
+    default:
+      break;
   }
 }
 
@@ -419,11 +443,13 @@ __attribute__((target("avx2,fma"))) void reduceEvenOddAvx2(const float* basis, s
       const float* w = w_half + size_t(i0) * R;
       for (int r = 0; r < Re; ++r) {
         const __m256 b = _mm256_loadu_ps(basis + r * basis_stride + x);
-        for (int j = 0; j < 4; ++j) e[j] = _mm256_fmadd_ps(_mm256_broadcast_ss(w + j * R + r), b, e[j]);
+        for (int j = 0; j < 4; ++j)
+          e[j] = _mm256_fmadd_ps(_mm256_broadcast_ss(w + j * R + r), b, e[j]);
       }
       for (int r = Re; r < R; ++r) {
         const __m256 b = _mm256_loadu_ps(basis + r * basis_stride + x);
-        for (int j = 0; j < 4; ++j) o[j] = _mm256_fmadd_ps(_mm256_broadcast_ss(w + j * R + r), b, o[j]);
+        for (int j = 0; j < 4; ++j)
+          o[j] = _mm256_fmadd_ps(_mm256_broadcast_ss(w + j * R + r), b, o[j]);
       }
       for (int j = 0; j < 4 && i0 + j < half; ++j) {
         const int i = i0 + j, mi = n - i;
@@ -484,17 +510,17 @@ double orientationDistance(double a, double b) {
 struct OrientationFilter::Impl {
   int K = 9, R = 0, n = 32;
   bool direct = false;
-  bool symmetric = false;   // every filter has B(-o) = B(o)
-  std::vector<float> taps;  // R x K*K basis filters
-  std::vector<float> W;     // n x R weights
-  int Re = 0, Ro = 0;       // basis filters even / odd under a row flip (E first)
-  int half = 0;             // orientations 0 .. n/2 carry the weights; n - i is i's mirror
-  std::vector<float> w_half;             // half x R weights
-  std::vector<float> ee_taps, oo_taps;   // distinct taps of the E and O filters
-  bool even_odd = false;                 // use the even/odd SIMD kernels
-  cv::Mat padded;           // (bh + K - 1) x stride, zero border
-  cv::Mat angle, conf;      // bbox-local pass output
-  std::vector<int> xs, xe;  // per-row mask span in the bbox
+  bool symmetric = false;     // every filter has B(-o) = B(o)
+  std::vector<float> taps;    // R x K*K basis filters
+  std::vector<float> W;       // n x R weights
+  int Re = 0, Ro = 0;         // basis filters even / odd under a row flip (E first)
+  int half = 0;               // orientations 0 .. n/2 carry the weights; n - i is i's mirror
+  std::vector<float> w_half;  // half x R weights
+  std::vector<float> ee_taps, oo_taps;  // distinct taps of the E and O filters
+  bool even_odd = false;                // use the even/odd SIMD kernels
+  cv::Mat padded;                       // (bh + K - 1) x stride, zero border
+  cv::Mat angle, conf;                  // bbox-local pass output
+  std::vector<int> xs, xe;              // per-row mask span in the bbox
   tbb::enumerable_thread_specific<detail::OrientWorkspace> ws;
 
   cv::Mat vc, vs, v_angle, v_mag;  // doubled-angle field for the smoothing
@@ -565,17 +591,20 @@ OrientationFilter::OrientationFilter(const Orient2dParams& p) : p_(p), impl_(new
       for (int j = 0; j < KK; ++j) m.taps[size_t(Re + r) * KK + j] = float(so.matrixV()(j, r));
     for (int i = 0; i < m.n; ++i) {
       for (int r = 0; r < Re; ++r) m.W[size_t(i) * m.R + r] = float(se.matrixU()(i, r) * sve(r));
-      for (int r = 0; r < Ro; ++r) m.W[size_t(i) * m.R + Re + r] = float(so.matrixU()(i, r) * svo(r));
+      for (int r = 0; r < Ro; ++r)
+        m.W[size_t(i) * m.R + Re + r] = float(so.matrixU()(i, r) * svo(r));
     }
     // Distinct taps, quadrant dr, dc >= 0 (dr, dc >= 1 for O), row-major: see convolveEvenOddAvx2.
     m.ee_taps.clear();
     m.oo_taps.clear();
     for (int r = 0; r < Re; ++r)
       for (int a = 0; a <= rad; ++a)
-        for (int b = 0; b <= rad; ++b) m.ee_taps.push_back(m.taps[size_t(r) * KK + (rad + a) * K + rad + b]);
+        for (int b = 0; b <= rad; ++b)
+          m.ee_taps.push_back(m.taps[size_t(r) * KK + (rad + a) * K + rad + b]);
     for (int r = 0; r < Ro; ++r)
       for (int a = 1; a <= rad; ++a)
-        for (int b = 1; b <= rad; ++b) m.oo_taps.push_back(m.taps[size_t(Re + r) * KK + (rad + a) * K + rad + b]);
+        for (int b = 1; b <= rad; ++b)
+          m.oo_taps.push_back(m.taps[size_t(Re + r) * KK + (rad + a) * K + rad + b]);
     // Weights of orientations 0 .. n/2 (the others are their mirrors), E then O.
     m.half = m.n / 2 + 1;
     m.w_half.assign(size_t((m.half + 3) / 4 * 4) * m.R, 0.f);  // zero rows pad to 4
@@ -587,7 +616,8 @@ OrientationFilter::OrientationFilter(const Orient2dParams& p) : p_(p), impl_(new
   double asym = 0.0, peak = 0.0;
   for (int rr = 0; rr < m.R; ++rr)
     for (int j = 0; j < KK; ++j) {
-      asym = std::max(asym, double(std::fabs(m.taps[size_t(rr) * KK + j] - m.taps[size_t(rr) * KK + KK - 1 - j])));
+      asym = std::max(asym, double(std::fabs(m.taps[size_t(rr) * KK + j] -
+                                             m.taps[size_t(rr) * KK + KK - 1 - j])));
       peak = std::max(peak, double(std::fabs(m.taps[size_t(rr) * KK + j])));
     }
   m.symmetric = asym <= 1e-6 * peak;
@@ -617,10 +647,11 @@ void OrientationFilter::Impl::runPass(const cv::Mat& mask_roi) {
         detail::convolveEvenOddAvx2(in, in_stride, ee_taps.data(), Re, oo_taps.data(), Ro, K, x0,
                                     x1, w.basis.data(), basis_stride);
       else if (avx2)
-        detail::convolveRowAvx2(in, in_stride, taps.data(), R, K, x0, x1, w.basis.data(), basis_stride,
-                                symmetric);
+        detail::convolveRowAvx2(in, in_stride, taps.data(), R, K, x0, x1, w.basis.data(),
+                                basis_stride, symmetric);
       else
-        detail::convolveRowBase(in, in_stride, taps.data(), R, K, x0, x1, w.basis.data(), basis_stride);
+        detail::convolveRowBase(in, in_stride, taps.data(), R, K, x0, x1, w.basis.data(),
+                                basis_stride);
       const uchar* mrow = mask_roi.ptr<uchar>(y);
       for (int c0 = x0; c0 < x1; c0 += detail::kChunk) {
         const int m = std::min(detail::kChunk, x1 - c0);
@@ -660,7 +691,8 @@ void OrientationFilter::compute(const cv::Mat& grey, const cv::Mat& mask, Orient
   const int K = m.K, r = K / 2;
   const int bh = box.height, bw = box.width;
   const int pw = ((bw + K - 1 + 15) & ~15) + 16;  // row stride with slack for vector tails
-  if (m.padded.rows != bh + K - 1 || m.padded.cols != pw) m.padded = cv::Mat::zeros(bh + K - 1, pw, CV_32F);
+  if (m.padded.rows != bh + K - 1 || m.padded.cols != pw)
+    m.padded = cv::Mat::zeros(bh + K - 1, pw, CV_32F);
   m.angle.create(bh, bw, CV_32F);
   m.conf.create(bh, bw, CV_32F);
   const cv::Mat mask_roi = mask(box);

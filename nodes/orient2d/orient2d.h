@@ -3,14 +3,14 @@
 ///
 /// Reading of eq. 2. As printed, K_theta(u, v) = exp(-0.5 (a^2 + b^2)) cos(2 pi u / lambda) with
 /// a = (u cos t + v sin t) / sigma_u, b = (v cos t - u sin t) / sigma_v. The cosine must use the
-/// rotated coordinate (u' = sigma_u a, as in Chai et al. 2012), otherwise the kernel is not oriented.
-/// Such a kernel oscillates along u' and is elongated (sigma_v > sigma_u) along v': it responds most
-/// to lines running along v', i.e. perpendicular to (cos t, sin t). Our kernel "at theta" is the one
-/// that responds most to lines AT theta in the orient_map.h convention (pixel direction
-/// (cos theta, -sin theta)): its oscillation axis is the line's normal n = (sin theta, cos theta) in
-/// (col, row) pixel units, so
-///   u' = dc sin(theta) + dr cos(theta),  v' = dc cos(theta) - dr sin(theta)   (dc, dr: pixel offsets)
-///   K_theta = exp(-0.5 (u'^2 / sigma_u^2 + v'^2 / sigma_v^2)) cos(2 pi u' / lambda).
+/// rotated coordinate (u' = sigma_u a, as in Chai et al. 2012), otherwise the kernel is not
+/// oriented. Such a kernel oscillates along u' and is elongated (sigma_v > sigma_u) along v': it
+/// responds most to lines running along v', i.e. perpendicular to (cos t, sin t). Our kernel "at
+/// theta" is the one that responds most to lines AT theta in the orient_map.h convention (pixel
+/// direction (cos theta, -sin theta)): its oscillation axis is the line's normal n = (sin theta,
+/// cos theta) in (col, row) pixel units, so
+///   u' = dc sin(theta) + dr cos(theta),  v' = dc cos(theta) - dr sin(theta)   (dc, dr: pixel
+///   offsets) K_theta = exp(-0.5 (u'^2 / sigma_u^2 + v'^2 / sigma_v^2)) cos(2 pi u' / lambda).
 /// That is the printed formula with (u, v) = (col, row) and its angle = pi/2 - theta.
 ///
 /// Each kernel pixel is the mean of the continuous kernel over a supersample x supersample grid of
@@ -19,27 +19,27 @@
 ///
 /// Speed: the 32 kernels span a low-dimensional space (they are rotations of one band-limited
 /// filter). The bank is factored by SVD into R basis filters (R ~ 10-12 at tolerance 1e-4) and
-/// F_theta = |sum_r W[theta][r] (B_r * I)|; `basis_tolerance` = 0 filters with every kernel directly.
-/// Work is restricted to the rows and per-row spans of the mask.
+/// F_theta = |sum_r W[theta][r] (B_r * I)|; `basis_tolerance` = 0 filters with every kernel
+/// directly. Work is restricted to the rows and per-row spans of the mask.
 #pragma once
 
 #include <hairgraph/orient_map.h>
 
-#include <opencv2/core.hpp>
 #include <memory>
+#include <opencv2/core.hpp>
 #include <vector>
 
 namespace hairgraph {
 
 /// Parameters, with the paper's defaults.
 struct Orient2dParams {
-  int kernel = 9;           ///< kernel size (odd), pixels
-  double sigma_u = 1.8;     ///< Gaussian sigma across the line (along the cosine), pixels
-  double sigma_v = 2.4;     ///< Gaussian sigma along the line, pixels
-  double lambda = 4.0;      ///< cosine wavelength, pixels
-  int orientations = 32;    ///< orientations over [0, pi)
-  int supersample = 10;     ///< each kernel pixel averaged over supersample^2 samples
-  int refine = 3;           ///< refinement passes on the confidence map
+  int kernel = 9;                 ///< kernel size (odd), pixels
+  double sigma_u = 1.8;           ///< Gaussian sigma across the line (along the cosine), pixels
+  double sigma_v = 2.4;           ///< Gaussian sigma along the line, pixels
+  double lambda = 4.0;            ///< cosine wavelength, pixels
+  int orientations = 32;          ///< orientations over [0, pi)
+  int supersample = 10;           ///< each kernel pixel averaged over supersample^2 samples
+  int refine = 3;                 ///< refinement passes on the confidence map
   double basis_tolerance = 1e-4;  ///< relative Frobenius error of the SVD basis; 0 = exact
   /// Not in the paper: Gaussian sigma (pixels) of a confidence-weighted average of the final
   /// field's doubled-angle vectors w (cos 2t, sin 2t); angle and confidence become that mean's

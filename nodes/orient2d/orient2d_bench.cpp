@@ -6,15 +6,15 @@
 #include <hairgraph/image.h>
 
 #include <benchmark/benchmark.h>
-#include <opencv2/imgproc.hpp>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
+#include <opencv2/imgproc.hpp>
 
 #include <cmath>
 #include <filesystem>
-#include <string>
 #include <memory>
 #include <random>
+#include <string>
 #include <vector>
 
 using namespace hairgraph;
@@ -57,8 +57,11 @@ void BM_OneView(benchmark::State& state) {
   state.counters["basis"] = f.basisSize();
   state.counters["mask_px"] = cv::countNonZero(mask);
 }
-BENCHMARK(BM_OneView)->ArgsProduct({{0, 1}, {0, 1}})->ArgNames({"mask", "exact"})
-    ->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_OneView)
+    ->ArgsProduct({{0, 1}, {0, 1}})
+    ->ArgNames({"mask", "exact"})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 // Eight views on two cores, a filter per view (as eight node instances would run).
 void BM_EightViews(benchmark::State& state) {
@@ -76,8 +79,13 @@ void BM_EightViews(benchmark::State& state) {
       tbb::parallel_for(0, 8, [&](int v) { filters[v]->compute(imgs[v], mask, outs[v]); });
     });
 }
-BENCHMARK(BM_EightViews)->Arg(0)->Arg(1)->ArgName("mask")->Unit(benchmark::kMillisecond)
-    ->UseRealTime()->MeasureProcessCPUTime();
+BENCHMARK(BM_EightViews)
+    ->Arg(0)
+    ->Arg(1)
+    ->ArgName("mask")
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MeasureProcessCPUTime();
 
 // The synthetic bob capture (samples/bob, when present): grey photos masked by the true masks.
 struct Capture {

@@ -23,8 +23,9 @@ namespace fs = std::filesystem;
 namespace {
 
 struct CaptureErrors {
-  std::vector<double> confident;  // degrees, pixels with confidence >= the view's median in the mask
-  std::vector<double> all;        // degrees, every pixel of the true mask with a true orientation
+  std::vector<double>
+      confident;            // degrees, pixels with confidence >= the view's median in the mask
+  std::vector<double> all;  // degrees, every pixel of the true mask with a true orientation
   int views = 0;
 };
 
@@ -106,10 +107,13 @@ TEST_P(Orient2dCapture, MedianErrorOnConfidentPixels) {
     const CaptureErrors e = evaluate(dir, p);
     ASSERT_GT(e.views, 0) << "no view of " << dir << " has a photo and its truth";
     const double med = median(e.confident), med_all = median(e.all);
-    std::printf("%s, refine %d, smooth %.1f: median error %.2f deg on confident pixels, %.2f deg on all (%d views)\n",
-                GetParam(), refine, smooth, med, med_all, e.views);
+    std::printf(
+        "%s, refine %d, smooth %.1f: median error %.2f deg on confident pixels, %.2f deg on all "
+        "(%d views)\n",
+        GetParam(), refine, smooth, med, med_all, e.views);
     RecordProperty("median_error_deg_refine" + std::to_string(refine) + "_smooth" +
-                       std::to_string(int(smooth)), std::to_string(med));
+                       std::to_string(int(smooth)),
+                   std::to_string(med));
     if (refine == 3 && smooth == 2.0 && std::string(GetParam()) == "bob") {
       // Defaults. Issue 5's target is 10 deg; measured on bob (sample of commit 740e2d1):
       // 5.4 deg (confident half), 7.4 deg (all).

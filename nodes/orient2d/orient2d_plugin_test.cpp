@@ -32,7 +32,8 @@ const NodeDescriptor* loadPlugin() {
 TEST(Orient2dPlugin, RunsOnFiles) {
   const NodeDescriptor* d = loadPlugin();
   ASSERT_NE(d, nullptr) << dlerror();
-  const fs::path dir = fs::temp_directory_path() / ("orient2d_plugin_test_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("orient2d_plugin_test_" + std::to_string(::getpid()));
   fs::create_directories(dir / "pictures");
   // Lines at 30 degrees inside a disc.
   const int size = 96;
@@ -60,14 +61,16 @@ TEST(Orient2dPlugin, RunsOnFiles) {
   ASSERT_EQ(m.angle.size(), grey.size());
   const OrientMap lib = computeOrientMap(grey, mask);
   EXPECT_EQ(cv::norm(m.angle, lib.angle, cv::NORM_INF), 0.0);
-  EXPECT_LT(cv::norm(m.confidence, lib.confidence, cv::NORM_INF), 1e-3 * cv::norm(lib.confidence, cv::NORM_INF));
+  EXPECT_LT(cv::norm(m.confidence, lib.confidence, cv::NORM_INF),
+            1e-3 * cv::norm(lib.confidence, cv::NORM_INF));
   // Outside the mask: nothing.
   EXPECT_EQ(m.confidence.at<float>(2, 2), 0.f);
   // Inside: the lines' angle on the confident pixels near the centre.
   int good = 0, total = 0;
   for (int y = 30; y < 66; ++y)
     for (int x = 30; x < 66; ++x)
-      if (m.confidence.at<float>(y, x) > 0.5f * float(cv::mean(m.confidence(cv::Rect(30, 30, 36, 36)))[0])) {
+      if (m.confidence.at<float>(y, x) >
+          0.5f * float(cv::mean(m.confidence(cv::Rect(30, 30, 36, 36)))[0])) {
         ++total;
         good += orientationDistance(m.angle.at<float>(y, x), theta) <= M_PI / 32;
       }

@@ -1,7 +1,7 @@
 // orient2d: kernels against eq. 2, angles on synthetic lines in the orient_map.h convention,
 // confidence, mask, refinement, basis vs exact filtering.
-#include "hairgraph/paths.h"
 #include "orient2d.h"
+#include "hairgraph/paths.h"
 
 #include <hairgraph/node.h>
 
@@ -11,11 +11,11 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <map>
-#include <string>
-#include <cmath>
 #include <random>
+#include <string>
 #include <vector>
 
 using namespace hairgraph;
@@ -122,8 +122,8 @@ TEST(Orient2dKernel, SumsAsExpected) {
     const int N = 360;
     for (int j = 0; j < N; ++j)
       for (int i = 0; i < N; ++i)
-        integral += eq2Printed(-4.5 + 9.0 * (i + 0.5) / N, -4.5 + 9.0 * (j + 0.5) / N,
-                               M_PI / 2 - theta, p);
+        integral +=
+            eq2Printed(-4.5 + 9.0 * (i + 0.5) / N, -4.5 + 9.0 * (j + 0.5) / N, M_PI / 2 - theta, p);
     integral *= (9.0 / N) * (9.0 / N);
     EXPECT_NEAR(cv::sum(raw)[0], integral, 2e-3);
     // Over the whole plane the integral is 2 pi su sv exp(-0.5 (2 pi su / lambda)^2) ~ 0.50;
@@ -196,7 +196,8 @@ TEST_P(Orient2dAngles, ComeOutAtTheirAngle) {
     }
 }
 
-// (basis tolerance, smooth): the paper's per-pixel argmax with the basis and exact, and the default.
+// (basis tolerance, smooth): the paper's per-pixel argmax with the basis and exact, and the
+// default.
 INSTANTIATE_TEST_SUITE_P(BasisExactSmooth, Orient2dAngles,
                          ::testing::Values(std::pair{1e-4, 0.0}, std::pair{0.0, 0.0},
                                            std::pair{1e-4, 2.0}));
@@ -220,7 +221,8 @@ TEST(Orient2d, ConfidenceHigherOnStripesThanNoise) {
       const cv::Mat same_contrast = mu[0] + noise * sd[0];
       const double on_lines = meanInside(f.compute(img, fullMask(72)).confidence, 12);
       const double on_noise = meanInside(f.compute(same_contrast, fullMask(72)).confidence, 12);
-      EXPECT_GT(on_lines, 1.3 * on_noise) << "refine " << refine << " smooth " << smooth << " theta " << theta;
+      EXPECT_GT(on_lines, 1.3 * on_noise)
+          << "refine " << refine << " smooth " << smooth << " theta " << theta;
     }
   }
 }
@@ -264,7 +266,10 @@ TEST(Orient2d, BasisAgreesWithExactFiltering) {
   std::normal_distribution<float> N(0.f, 0.15f);
   for (int y = 0; y < size; ++y)
     for (int x = 0; x < size; ++x)
-      img.at<float>(y, x) = float(0.5 + 0.5 * std::cos(2 * M_PI * (y + 12 * std::sin(x / 17.0) + 0.002 * x * x) / 5.0)) + N(rng);
+      img.at<float>(y, x) =
+          float(0.5 +
+                0.5 * std::cos(2 * M_PI * (y + 12 * std::sin(x / 17.0) + 0.002 * x * x) / 5.0)) +
+          N(rng);
   Orient2dParams p;
   p.smooth = 0;  // the filter bank itself
   OrientationFilter fast(p);
@@ -276,10 +281,12 @@ TEST(Orient2d, BasisAgreesWithExactFiltering) {
   for (int y = 0; y < size; ++y)
     for (int x = 0; x < size; ++x) {
       ++total;
-      same += orientationDistance(a.angle.at<float>(y, x), b.angle.at<float>(y, x)) < M_PI / 32 * 1.01;
+      same +=
+          orientationDistance(a.angle.at<float>(y, x), b.angle.at<float>(y, x)) < M_PI / 32 * 1.01;
     }
   EXPECT_GT(double(same) / total, 0.99);  // within one bin
-  EXPECT_LT(cv::norm(a.confidence, b.confidence, cv::NORM_L2) / cv::norm(b.confidence, cv::NORM_L2), 0.01);
+  EXPECT_LT(cv::norm(a.confidence, b.confidence, cv::NORM_L2) / cv::norm(b.confidence, cv::NORM_L2),
+            0.01);
 }
 
 TEST(Orient2d, EightBitInputScaled) {
@@ -301,7 +308,8 @@ TEST(Orient2d, PortableLoopsAgreeWithSimdKernels) {
   std::normal_distribution<float> N(0.f, 0.1f);
   for (int y = 0; y < img.rows; ++y)
     for (int x = 0; x < img.cols; ++x)
-      img.at<float>(y, x) = float(0.5 + 0.5 * std::cos(2 * M_PI * (x + 9 * std::sin(y / 13.0)) / 5.0)) + N(rng);
+      img.at<float>(y, x) =
+          float(0.5 + 0.5 * std::cos(2 * M_PI * (x + 9 * std::sin(y / 13.0)) / 5.0)) + N(rng);
   cv::Mat mask(img.size(), CV_8U, cv::Scalar(0));
   cv::ellipse(mask, {53, 50}, {45, 38}, 20, 0, 360, cv::Scalar(255), -1);
   for (double tol : {1e-4, 0.0}) {
@@ -317,7 +325,9 @@ TEST(Orient2d, PortableLoopsAgreeWithSimdKernels) {
     for (int y = 0; y < img.rows; ++y)
       for (int x = 0; x < img.cols; ++x) same += a.angle.at<float>(y, x) == b.angle.at<float>(y, x);
     EXPECT_GE(same, int(0.999 * img.total()));
-    EXPECT_LT(cv::norm(a.confidence, b.confidence, cv::NORM_L2) / cv::norm(b.confidence, cv::NORM_L2), 1e-3);
+    EXPECT_LT(
+        cv::norm(a.confidence, b.confidence, cv::NORM_L2) / cv::norm(b.confidence, cv::NORM_L2),
+        1e-3);
   }
 }
 
@@ -325,7 +335,9 @@ TEST(Orient2d, PortableLoopsAgreeWithSimdKernels) {
 // confident half of the pixels is small, before and after refinement.
 TEST(Orient2dQuality, SyntheticStrandField) {
   const int W = 320, H = 360;
-  auto field = [](double x, double y) { return 1.1 + 0.7 * std::sin(x / 70.0) * std::cos(y / 90.0); };
+  auto field = [](double x, double y) {
+    return 1.1 + 0.7 * std::sin(x / 70.0) * std::cos(y / 90.0);
+  };
   cv::Mat img(H, W, CV_8U, cv::Scalar(25));
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> ux(0, W), uy(0, H), ui(90, 230);
@@ -363,8 +375,9 @@ TEST(Orient2dQuality, SyntheticStrandField) {
           err.push_back(orientationDistance(m.angle.at<float>(y, x), std::fmod(field(x, y), M_PI)));
     std::nth_element(err.begin(), err.begin() + err.size() / 2, err.end());
     const double med_deg = err[err.size() / 2] * 180 / M_PI;
-    std::printf("strand field, refine %d, smooth %.0f: median error %.2f deg on the confident half\n",
-                refine, smooth, med_deg);
+    std::printf(
+        "strand field, refine %d, smooth %.0f: median error %.2f deg on the confident half\n",
+        refine, smooth, med_deg);
     EXPECT_LT(med_deg, 6.0) << "refine " << refine << " smooth " << smooth;
   }
 }
@@ -392,10 +405,14 @@ TEST(Orient2dPlugin, DescriptorMatchesContract) {
   EXPECT_EQ(spec.outputs[0].type, port::kOrientMap);
   EXPECT_EQ(spec.outputs[0].extension, ".exr");
   const Orient2dParams def;
-  std::map<std::string, double> expected{{"kernel", def.kernel},           {"sigma_u", def.sigma_u},
-                                         {"sigma_v", def.sigma_v},         {"lambda", def.lambda},
-                                         {"orientations", def.orientations}, {"supersample", def.supersample},
-                                         {"refine", def.refine},           {"basis_tolerance", def.basis_tolerance},
+  std::map<std::string, double> expected{{"kernel", def.kernel},
+                                         {"sigma_u", def.sigma_u},
+                                         {"sigma_v", def.sigma_v},
+                                         {"lambda", def.lambda},
+                                         {"orientations", def.orientations},
+                                         {"supersample", def.supersample},
+                                         {"refine", def.refine},
+                                         {"basis_tolerance", def.basis_tolerance},
                                          {"smooth", def.smooth}};
   EXPECT_EQ(spec.params.size(), expected.size());
   for (const ParamSpec& ps : spec.params) {
@@ -409,7 +426,8 @@ TEST(Orient2dPlugin, DescriptorMatchesContract) {
 // the mirror pairing has no self-mirrored pi/2): lines still come out at their angle, and the
 // SIMD and portable paths agree.
 TEST(Orient2d, OtherKernelSizesAndOrientationCounts) {
-  for (auto [kernel, n] : {std::pair{7, 32}, std::pair{11, 16}, std::pair{17, 32}, std::pair{9, 31}}) {
+  for (auto [kernel, n] :
+       {std::pair{7, 32}, std::pair{11, 16}, std::pair{17, 32}, std::pair{9, 31}}) {
     Orient2dParams p;
     p.kernel = kernel;
     p.orientations = n;
@@ -424,7 +442,9 @@ TEST(Orient2d, OtherKernelSizesAndOrientationCounts) {
       detail::useSimd(false);
       const OrientMap b = f.compute(lines(80, theta, 6.0), fullMask(80));
       detail::useSimd(true);
-      EXPECT_LT(cv::norm(m.confidence, b.confidence, cv::NORM_L2) / cv::norm(b.confidence, cv::NORM_L2), 1e-3)
+      EXPECT_LT(
+          cv::norm(m.confidence, b.confidence, cv::NORM_L2) / cv::norm(b.confidence, cv::NORM_L2),
+          1e-3)
           << "kernel " << kernel << " orientations " << n;
     }
   }

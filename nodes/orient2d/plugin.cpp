@@ -18,7 +18,8 @@ const NodeSpec& spec() {
     NodeSpec n;
     n.doc =
         "2D hair orientation and confidence per view from a bank of Gabor filters (paper 3.2.1, "
-        "eq. 2-3), refined by filtering the confidence map again. Angle convention of orient_map.h.";
+        "eq. 2-3), refined by filtering the confidence map again. Angle convention of "
+        "orient_map.h.";
     n.inputs = {
         inputPort("image", port::kImage, "segmented grey photo (segment.grey), 0 outside the hair"),
         inputPort("mask", port::kMask, "hair mask (segment.mask); confidence is 0 outside it")};

@@ -4,9 +4,9 @@
 
 #include <hairgraph/node.h>
 
+#include <tbb/parallel_for.h>
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
-#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <array>
@@ -62,7 +62,8 @@ Eigen::Vector3d solvePlanes(const Eigen::Vector3d* n, const double* w, int count
 Eigen::Vector3d orientationFromPlanes(const std::vector<Eigen::Vector3d>& normals,
                                       const std::vector<double>& weights, double* quality) {
   if (weights.size() != normals.size()) throw Error("orientationFromPlanes: sizes differ");
-  return detail::solvePlanes(normals.data(), weights.data(), int(normals.size()), quality, nullptr, 0);
+  return detail::solvePlanes(normals.data(), weights.data(), int(normals.size()), quality, nullptr,
+                             0);
 }
 
 bool sampleOrientation(const OrientMap& map, double col, double row, double* theta) {
@@ -119,8 +120,8 @@ namespace {
 struct ViewData {
   detail::AffineProjection proj;
   Eigen::Vector3d toward, right, up;  // unit; right/up: world directions of +col / -row
-  cv::Mat mean_conf;  // box-averaged confidence
-  OrientMap smooth;   // orientation averaged over a voxel's footprint
+  cv::Mat mean_conf;                  // box-averaged confidence
+  OrientMap smooth;                   // orientation averaged over a voxel's footprint
   double conf_scale;  // 99th percentile of mean_conf on hair, for the output confidence
 };
 
@@ -129,8 +130,7 @@ constexpr int kMaxViews = 64;
 }  // namespace
 
 Orient3dResult computeOrientation3d(const GridFrame& f, const std::vector<float>& outer,
-                                    const std::vector<OrientView>& views,
-                                    const Orient3dParams& p) {
+                                    const std::vector<OrientView>& views, const Orient3dParams& p) {
   if (outer.size() != f.size()) throw Error("orient3d: outer grid has the wrong size");
   if (views.size() > size_t(kMaxViews)) throw Error("orient3d: more than 64 views");
   std::vector<ViewData> vd;
@@ -142,22 +142,28 @@ Orient3dResult computeOrientation3d(const GridFrame& f, const std::vector<float>
       throw Error("orient3d: view " + v.camera.view +
                   ": mask / orientation map do not match the camera's image size or type");
     // Image axes lifted into the world (col -> right, -row -> up), as the camera defines them.
-    ViewData d{detail::AffineProjection(v.camera), v.camera.towardCamera().normalized(),
+    ViewData d{detail::AffineProjection(v.camera),
+               v.camera.towardCamera().normalized(),
                v.camera.liftDirection(Eigen::Vector2d(1, 0)),
-               -v.camera.liftDirection(Eigen::Vector2d(0, 1)), cv::Mat(), OrientMap{}, 1.0};
+               -v.camera.liftDirection(Eigen::Vector2d(0, 1)),
+               cv::Mat(),
+               OrientMap{},
+               1.0};
     const int side = int(std::lround(p.footprint * f.voxel * v.camera.scale));
     OrientMap usable = v.orient;
     if (p.border > 0) {
       cv::Mat inner;
       cv::erode(v.mask >= 128, inner,
-                cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * p.border + 1, 2 * p.border + 1)),
+                cv::getStructuringElement(cv::MORPH_ELLIPSE,
+                                          cv::Size(2 * p.border + 1, 2 * p.border + 1)),
                 cv::Point(-1, -1), 1, cv::BORDER_CONSTANT, cv::Scalar(0));
       usable.confidence = v.orient.confidence.clone();
       usable.confidence.setTo(0, inner == 0);
     }
     d.smooth = smoothOrientMap(usable, side | 1);
     const int b = std::max(1, p.box);
-    cv::blur(v.orient.confidence, d.mean_conf, cv::Size(b, b), cv::Point(-1, -1), cv::BORDER_REPLICATE);
+    cv::blur(v.orient.confidence, d.mean_conf, cv::Size(b, b), cv::Point(-1, -1),
+             cv::BORDER_REPLICATE);
     std::vector<float> vals;
     for (int r = 0; r < v.mask.rows; r += 2)
       for (int c = 0; c < v.mask.cols; c += 2)
@@ -173,8 +179,8 @@ Orient3dResult computeOrientation3d(const GridFrame& f, const std::vector<float>
   Orient3dResult res;
   res.orientation.assign(f.size(), Eigen::Vector3f::Zero());
   res.confidence.assign(f.size(), 0.f);
-  const Eigen::Vector3d centre = f.center(0, 0, 0) + 0.5 * f.voxel *
-      Eigen::Vector3d(f.nx - 1, f.ny - 1, f.nz - 1);
+  const Eigen::Vector3d centre =
+      f.center(0, 0, 0) + 0.5 * f.voxel * Eigen::Vector3d(f.nx - 1, f.ny - 1, f.nz - 1);
   std::vector<std::array<size_t, 10>> counts(size_t(f.nz));  // per slice: 0..8 views, solved
 
   tbb::parallel_for(0, f.nz, [&](int k) {
@@ -215,7 +221,8 @@ Orient3dResult computeOrientation3d(const GridFrame& f, const std::vector<float>
         // Prior for ambiguous voxels: hair leads away from the middle of the volume.
         const Eigen::Vector3d prior = (pos - centre).normalized();
         const Eigen::Vector3d* pr = p.prior ? &prior : nullptr;
-        Eigen::Vector3d dir = detail::solvePlanes(normals.data(), weights.data(), n, &q, pr, p.ambiguity);
+        Eigen::Vector3d dir =
+            detail::solvePlanes(normals.data(), weights.data(), n, &q, pr, p.ambiguity);
         if (n >= 4 && dir.squaredNorm() > 0 && p.robust_rounds > 0) {
           // Wrong 2D samples (e.g. filters answering a silhouette) pull the least-squares D
           // away; reweight by how well each plane holds the current D.
@@ -225,7 +232,8 @@ Orient3dResult computeOrientation3d(const GridFrame& f, const std::vector<float>
               const double r = normals[size_t(t)].dot(dir) / p.robust_scale;
               rw[size_t(t)] = weights[size_t(t)] / (1.0 + r * r);
             }
-            const Eigen::Vector3d next = detail::solvePlanes(normals.data(), rw.data(), n, &q, pr, p.ambiguity);
+            const Eigen::Vector3d next =
+                detail::solvePlanes(normals.data(), rw.data(), n, &q, pr, p.ambiguity);
             if (next.squaredNorm() == 0) break;
             dir = next;
           }

@@ -71,7 +71,8 @@ Orient3dResult computeOrientation3d(const GridFrame& frame, const std::vector<fl
 /// degenerate (fewer than two planes or parallel planes). `quality` (optional) in [0, 1]:
 /// |N1 x N2| for two planes, 1 - lambda_min / lambda_mid for more.
 Eigen::Vector3d orientationFromPlanes(const std::vector<Eigen::Vector3d>& normals,
-                                      const std::vector<double>& weights, double* quality = nullptr);
+                                      const std::vector<double>& weights,
+                                      double* quality = nullptr);
 
 /// 2D orientation at a continuous pixel position (col, row), bilinear on the confidence-
 /// weighted doubled-angle vector. Returns false where no confident pixel is near.

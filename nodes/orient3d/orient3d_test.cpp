@@ -2,8 +2,8 @@
 
 #include <hairgraph/node.h>
 
-#include <Eigen/Geometry>
 #include <gtest/gtest.h>
+#include <Eigen/Geometry>
 
 #include <cmath>
 
@@ -44,8 +44,8 @@ double angleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
 TEST(Orient3d, PlanesGiveTheirCommonLine) {
   const Eigen::Vector3d d = Eigen::Vector3d(0.3, -0.8, 0.5).normalized();
   std::vector<Eigen::Vector3d> n;
-  for (double a : {0.0, 1.0, 2.2, 3.9}) n.push_back(d.unitOrthogonal() * std::cos(a) +
-                                                    d.cross(d.unitOrthogonal()) * std::sin(a));
+  for (double a : {0.0, 1.0, 2.2, 3.9})
+    n.push_back(d.unitOrthogonal() * std::cos(a) + d.cross(d.unitOrthogonal()) * std::sin(a));
   double q2 = 0, q4 = 0;
   EXPECT_LT(angleDeg(orientationFromPlanes({n[0], n[1]}, {1, 1}, &q2), d), 1e-6);
   EXPECT_LT(angleDeg(orientationFromPlanes(n, {1, 2, 3, 4}, &q4), d), 1e-6);
@@ -83,7 +83,7 @@ TEST(Orient3d, EightExactViewsRecoverDirection) {
   // (An exactly horizontal direction projects to horizontal lines in every view around Y, so
   // all planes coincide and it is undetermined: the test tilts it by 17 deg.)
   for (const Eigen::Vector3d& d : {Eigen::Vector3d(0.3, -0.8, 0.5), Eigen::Vector3d(1, -0.3, 0),
-                                  Eigen::Vector3d(0, 1, 0), Eigen::Vector3d(-0.2, 0.1, 1)}) {
+                                   Eigen::Vector3d(0, 1, 0), Eigen::Vector3d(-0.2, 0.1, 1)}) {
     std::vector<OrientView> views;
     for (int az = 0; az < 360; az += 45) views.push_back(exactView(az, d.normalized()));
     GridFrame f = cubeFrame(16, 2.0);

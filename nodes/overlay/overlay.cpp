@@ -35,8 +35,8 @@ cv::Mat drawStrandsOver(const cv::Mat& photo, const Strands& strands, const Came
     if (pts.size() >= 2)
       cv::polylines(out, pts, false, colour, style.thickness, cv::LINE_AA, kShift);
     if (style.roots && !pts.empty())
-      cv::circle(out, pts.front(), 2 << kShift, cv::Scalar(255, 255, 255), cv::FILLED,
-                 cv::LINE_AA, kShift);
+      cv::circle(out, pts.front(), 2 << kShift, cv::Scalar(255, 255, 255), cv::FILLED, cv::LINE_AA,
+                 kShift);
   }
   return out;
 }

@@ -11,9 +11,9 @@
 namespace hairgraph {
 
 struct OverlayStyle {
-  int thickness = 1;       ///< line width in pixels
-  double dim = 0.6;        ///< the photo is darkened to this fraction so strands stand out
-  bool roots = true;       ///< mark each strand's root with a dot
+  int thickness = 1;  ///< line width in pixels
+  double dim = 0.6;   ///< the photo is darkened to this fraction so strands stand out
+  bool roots = true;  ///< mark each strand's root with a dot
 };
 
 /// Draws every strand (world frame) projected by `cam` over a copy of `photo` (8-bit BGR or

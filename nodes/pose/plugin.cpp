@@ -97,8 +97,8 @@ void run(NodeContext& ctx) {
       v.points = lm.points;
       v.weight = std::max(0.05, lm.confidence);
       if (v.points.size() != tmpl.size())
-        throw Error(f.path + ": " + std::to_string(v.points.size()) + " landmarks, the template has " +
-                    std::to_string(tmpl.size()));
+        throw Error(f.path + ": " + std::to_string(v.points.size()) +
+                    " landmarks, the template has " + std::to_string(tmpl.size()));
       views.push_back(v);
     }
     PoseOptions opt;

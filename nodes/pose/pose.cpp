@@ -37,7 +37,8 @@ std::string viewList(const std::vector<ViewLandmarks>& views) {
 using namespace detail;
 
 Eigen::Vector2d projectOrtho(const Camera& cam, const Eigen::Vector3d& p) {
-  return Eigen::Vector2d(cam.cx + cam.scale * rightOf(cam.azimuth_deg).dot(p), cam.cy - cam.scale * p.y());
+  return Eigen::Vector2d(cam.cx + cam.scale * rightOf(cam.azimuth_deg).dot(p),
+                         cam.cy - cam.scale * p.y());
 }
 
 LandmarkTriangulation triangulateLandmarks(const std::vector<ViewLandmarks>& views,
@@ -54,7 +55,8 @@ LandmarkTriangulation triangulateLandmarks(const std::vector<ViewLandmarks>& vie
   bool distinct = false;
   for (size_t i = 0; i < V; ++i)
     for (size_t j = i + 1; j < V; ++j)
-      distinct |= std::abs(std::sin((views[i].azimuth_deg - views[j].azimuth_deg) * M_PI / 180)) > 0.2;
+      distinct |=
+          std::abs(std::sin((views[i].azimuth_deg - views[j].azimuth_deg) * M_PI / 180)) > 0.2;
   if (!distinct)
     throw Error("pose: the landmark views (" + viewList(views) +
                 ") look along (nearly) one direction; depth cannot be found");
@@ -66,7 +68,8 @@ LandmarkTriangulation triangulateLandmarks(const std::vector<ViewLandmarks>& vie
   // Gauge view: the one nearest the front.
   size_t g = 0;
   for (size_t v = 0; v < V; ++v)
-    if (std::cos(views[v].azimuth_deg * M_PI / 180) > std::cos(views[g].azimuth_deg * M_PI / 180)) g = v;
+    if (std::cos(views[v].azimuth_deg * M_PI / 180) > std::cos(views[g].azimuth_deg * M_PI / 180))
+      g = v;
   T.cameras.resize(V);
   std::vector<Eigen::Vector3d> R(V);
   for (size_t v = 0; v < V; ++v) {
@@ -139,7 +142,8 @@ LandmarkTriangulation triangulateLandmarks(const std::vector<ViewLandmarks>& vie
     std::vector<double> res;
     const double rms = residuals(options.robust ? &res : nullptr);
     if (options.robust && it % 10 == 9) {
-      // Huber weights from a robust scale (MAD) of the residuals; >= 0.5 px against noise-free data.
+      // Huber weights from a robust scale (MAD) of the residuals; >= 0.5 px against noise-free
+      // data.
       const double k = std::max(0.5, 1.5 * 1.4826 * median(res));
       for (size_t v = 0; v < V; ++v)
         for (size_t i = 0; i < N; ++i) {
@@ -218,7 +222,8 @@ PoseEstimate estimatePose(const std::vector<ViewLandmarks>& views,
     const double limit = 2.5 * median(r);
     std::sort(order.rbegin(), order.rend());
     std::vector<bool> keep = e.triangulation.used;
-    for (size_t k = 0; k < order.size() / 5 && order[k].first > limit; ++k) keep[order[k].second] = false;
+    for (size_t k = 0; k < order.size() / 5 && order[k].first > limit; ++k)
+      keep[order[k].second] = false;
     if (keep != e.triangulation.used)
       e.pose = fitSimilarity(template_landmarks, e.triangulation.points, keep);
   }

@@ -19,16 +19,16 @@ namespace hairgraph {
 struct ViewLandmarks {
   std::string view;
   double azimuth_deg = 0.0;
-  int width = 0, height = 0;          ///< image size: the nominal camera's centre
+  int width = 0, height = 0;            ///< image size: the nominal camera's centre
   std::vector<Eigen::Vector2d> points;  ///< 68 (col, row)
-  double weight = 1.0;                ///< e.g. the detector's confidence
+  double weight = 1.0;                  ///< e.g. the detector's confidence
 };
 
 struct PoseOptions {
-  bool use_jaw = true;          ///< use the jaw contour points 0-16 (silhouette points on side views)
-  bool robust = true;           ///< Huber-reweighted least squares against bad points
-  double max_residual = 0.15;   ///< error above this RMS residual, as a fraction of the face size
-  double max_rotation_deg = 50; ///< error if the head is turned more than this from upright-front
+  bool use_jaw = true;  ///< use the jaw contour points 0-16 (silhouette points on side views)
+  bool robust = true;   ///< Huber-reweighted least squares against bad points
+  double max_residual = 0.15;    ///< error above this RMS residual, as a fraction of the face size
+  double max_rotation_deg = 50;  ///< error if the head is turned more than this from upright-front
   int max_iterations = 2000;
 };
 
@@ -53,10 +53,10 @@ Pose fitSimilarity(const std::vector<Eigen::Vector3d>& x, const std::vector<Eige
                    const std::vector<bool>& used);
 
 struct PoseEstimate {
-  Pose pose;                        ///< template -> world; residual = RMS 3D landmark misfit
+  Pose pose;  ///< template -> world; residual = RMS 3D landmark misfit
   LandmarkTriangulation triangulation;
-  double relative_residual = 0.0;   ///< residual / face size (RMS landmark radius, world)
-  double turn_deg = 0.0;            ///< rotation angle of R
+  double relative_residual = 0.0;  ///< residual / face size (RMS landmark radius, world)
+  double turn_deg = 0.0;           ///< rotation angle of R
 };
 
 /// The whole estimate; throws Error (naming the views) for a bad fit instead of returning a

@@ -1,8 +1,8 @@
 // Pose and landmarks on synthetic captures (tools/synth) against their truth: pose from the
 // true landmarks and from dlib's detections (single shot and the jittered-crop video).
 // Captures: samples/bob, or the folders in $HAIRGRAPH_CAPTURES (colon separated).
-#include "hairgraph/paths.h"
 #include <gtest/gtest.h>
+#include "hairgraph/paths.h"
 
 #include <filesystem>
 #include <sstream>
@@ -46,7 +46,8 @@ TEST(PoseCapture, TrueAndDetectedLandmarks) {
   const TriMesh head = readMesh(src + "/assets/ict/head.obj");
   const auto tmpl =
       landmarkVertices(head, readLandmarkIndices(src + "/assets/ict/landmarks.txt"), "head.obj");
-  // The paper's template landmarks: detected on renders of the template (assets/ict/landmarks_dlib.txt).
+  // The paper's template landmarks: detected on renders of the template
+  // (assets/ict/landmarks_dlib.txt).
   const std::string calibrated = src + "/assets/ict/landmarks_dlib.txt";
   const auto tmpl_dlib = fs::exists(calibrated) ? readTemplateLandmarks(calibrated, head) : tmpl;
   int ran = 0;
@@ -93,10 +94,12 @@ TEST(PoseCapture, TrueAndDetectedLandmarks) {
     if (tv.size() < 2) continue;
     ++ran;
     // Was the template head itself rendered (bob) or an ICT identity shape?
-    const auto rendered = landmarkVertices(readMesh(dir + "/truth/head.obj"),
-                                           readLandmarkIndices(src + "/assets/ict/landmarks.txt"), dir);
+    const auto rendered =
+        landmarkVertices(readMesh(dir + "/truth/head.obj"),
+                         readLandmarkIndices(src + "/assets/ict/landmarks.txt"), dir);
     double dev = 0;
-    for (size_t i = 0; i < rendered.size(); ++i) dev = std::max(dev, (rendered[i] - tmpl[i]).norm());
+    for (size_t i = 0; i < rendered.size(); ++i)
+      dev = std::max(dev, (rendered[i] - tmpl[i]).norm());
     const bool is_template = dev < 1e-3;
     const PoseEstimate et = estimatePose(tv, tmpl, PoseOptions{});
     const double rt = rotationAngleDeg(et.pose.rotation, truth.rotation);
@@ -118,7 +121,9 @@ TEST(PoseCapture, TrueAndDetectedLandmarks) {
                     << " landmarks" << (jaw ? "" : " (no jaw)") << ": rotation error " << rd
                     << " deg, scale error " << se << " %, translation error "
                     << (e.pose.translation - truth.translation).norm() << " px, head centre error "
-                    << (e.pose.apply(Eigen::Vector3d(0, 3, 0)) - truth.apply(Eigen::Vector3d(0, 3, 0))).norm()
+                    << (e.pose.apply(Eigen::Vector3d(0, 3, 0)) -
+                        truth.apply(Eigen::Vector3d(0, 3, 0)))
+                           .norm()
                     << " px\n";
           if (jaw && set == &dv) {
             worst_det = std::max(worst_det, rd);

@@ -2,8 +2,8 @@
 // known pose and known per-view camera perturbations, noise, outliers and bad input.
 // OpenMesh's property arrays trip GCC 12's -Wmaybe-uninitialized when a test builds a mesh.
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-#include "hairgraph/paths.h"
 #include "pose.h"
+#include "hairgraph/paths.h"
 
 #include <gtest/gtest.h>
 
@@ -39,7 +39,8 @@ std::vector<Eigen::Vector3d> templateLandmarks() {
   static const std::vector<Eigen::Vector3d> lm = [] {
     const auto verts = objVertices(kSource + "/assets/ict/head.obj");
     std::vector<Eigen::Vector3d> out;
-    for (int i : readLandmarkIndices(kSource + "/assets/ict/landmarks.txt")) out.push_back(verts.at(i));
+    for (int i : readLandmarkIndices(kSource + "/assets/ict/landmarks.txt"))
+      out.push_back(verts.at(i));
     return out;
   }();
   return lm;
@@ -167,9 +168,10 @@ TEST(Pose, BadInputIsAnError) {
   // A head turned 90 degrees is not a plausible capture.
   Pose side = truth;
   side.rotation = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitY()).toRotationMatrix();
-  EXPECT_THROW(estimatePose(project(side, {camera("000", 0), camera("045", 45), camera("315", 315)}),
-                            templateLandmarks(), PoseOptions{}),
-               Error);
+  EXPECT_THROW(
+      estimatePose(project(side, {camera("000", 0), camera("045", 45), camera("315", 315)}),
+                   templateLandmarks(), PoseOptions{}),
+      Error);
 }
 
 TEST(Pose, IndicesAndMeshTransform) {

@@ -62,7 +62,9 @@ bool isStrokeList(const std::string& path) {
   return ends(".yaml") || ends(".yml") || ends(".json");
 }
 
-std::string sizeText(cv::Size s) { return std::to_string(s.width) + "x" + std::to_string(s.height); }
+std::string sizeText(cv::Size s) {
+  return std::to_string(s.width) + "x" + std::to_string(s.height);
+}
 
 void run(NodeContext& ctx) {
   const Params& p = ctx.params();
@@ -91,8 +93,8 @@ void run(NodeContext& ctx) {
       const double thr = p.getFloat("palette_threshold");
       if (isStrokeList(spath)) {
         StrokeList list = readStrokeList(spath);
-        labels = resizeLabels(classifyStrokes(rasterizeStrokes(list, original.size()), cv::Mat(), thr),
-                              photo.size());
+        labels = resizeLabels(
+            classifyStrokes(rasterizeStrokes(list, original.size()), cv::Mat(), thr), photo.size());
       } else {
         cv::Mat s = readImage(spath);
         if (s.size() == original.size()) {

@@ -86,8 +86,9 @@ ColourModel fitColours(const std::vector<cv::Vec3f>& samples, int k, float min_s
   cv::Mat data(int(samples.size()), 3, CV_32F, const_cast<cv::Vec3f*>(samples.data()));
   cv::Mat labels, centres;
   cv::theRNG().state = 12345;  // deterministic output for the cache and the tests
-  cv::kmeans(data, k, labels, cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 20, 0.5),
-             2, cv::KMEANS_PP_CENTERS, centres);
+  cv::kmeans(data, k, labels,
+             cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 20, 0.5), 2,
+             cv::KMEANS_PP_CENTERS, centres);
   std::vector<double> ss(k, 0.0);
   std::vector<int> n(k, 0);
   for (int i = 0; i < data.rows; ++i) {
@@ -121,7 +122,8 @@ cv::Mat keepLargeComponents(const cv::Mat& mask, double fraction) {
   for (int i = 1; i < n; ++i) keep[i] = stats.at<int>(i, cv::CC_STAT_AREA) >= fraction * largest;
   cv::Mat out(mask.size(), CV_8U);
   for (int y = 0; y < mask.rows; ++y)
-    for (int x = 0; x < mask.cols; ++x) out.at<uint8_t>(y, x) = keep[labels.at<int>(y, x)] ? 255 : 0;
+    for (int x = 0; x < mask.cols; ++x)
+      out.at<uint8_t>(y, x) = keep[labels.at<int>(y, x)] ? 255 : 0;
   return out;
 }
 
@@ -329,12 +331,19 @@ StrokeList readStrokeList(const std::string& path) {
     for (const YAML::Node& n : strokes) {
       Stroke s;
       const std::string tool = n["tool"] ? n["tool"].as<std::string>() : "";
-      if (tool == "hair") s.tool = StrokeTool::Hair;
-      else if (tool == "not_hair") s.tool = StrokeTool::NotHair;
-      else if (tool == "hair_shape") s.tool = StrokeTool::HairShape;
-      else if (tool == "not_hair_shape") s.tool = StrokeTool::NotHairShape;
-      else if (tool == "rect") s.tool = StrokeTool::Rect;
-      else fail(n, "tool '" + tool + "' is not one of hair, not_hair, hair_shape, not_hair_shape, rect");
+      if (tool == "hair")
+        s.tool = StrokeTool::Hair;
+      else if (tool == "not_hair")
+        s.tool = StrokeTool::NotHair;
+      else if (tool == "hair_shape")
+        s.tool = StrokeTool::HairShape;
+      else if (tool == "not_hair_shape")
+        s.tool = StrokeTool::NotHairShape;
+      else if (tool == "rect")
+        s.tool = StrokeTool::Rect;
+      else
+        fail(n,
+             "tool '" + tool + "' is not one of hair, not_hair, hair_shape, not_hair_shape, rect");
       if (n["width"]) s.width = n["width"].as<double>();
       if (!n["points"] || !n["points"].IsSequence()) fail(n, "stroke without 'points'");
       for (const YAML::Node& p : n["points"]) {
@@ -373,17 +382,19 @@ cv::Mat rasterizeStrokes(const StrokeList& list, cv::Size size) {
         case StrokeTool::NotHair: {
           cv::Scalar c = s.tool == StrokeTool::Hair ? cv::Scalar(palette::kHair)
                                                     : cv::Scalar(palette::kNotHair);
-          if (p.size() == 1) cv::circle(img, p[0], w / 2, c, cv::FILLED);
-          else cv::polylines(img, p, false, c, w, cv::LINE_8);
+          if (p.size() == 1)
+            cv::circle(img, p[0], w / 2, c, cv::FILLED);
+          else
+            cv::polylines(img, p, false, c, w, cv::LINE_8);
           break;
         }
         case StrokeTool::HairShape:
         case StrokeTool::NotHairShape: {
           std::vector<cv::Point> hull;
           cv::convexHull(p, hull);
-          cv::fillConvexPoly(img, hull, s.tool == StrokeTool::HairShape
-                                             ? cv::Scalar(palette::kHairShape)
-                                             : cv::Scalar(palette::kNotHairShape));
+          cv::fillConvexPoly(img, hull,
+                             s.tool == StrokeTool::HairShape ? cv::Scalar(palette::kHairShape)
+                                                             : cv::Scalar(palette::kNotHairShape));
           break;
         }
         case StrokeTool::Rect:
@@ -411,7 +422,8 @@ StrokeLabels classifyStrokes(const cv::Mat& strokes, const cv::Mat& photo, doubl
     cv::cvtColor(strokes, bgr, cv::COLOR_GRAY2BGR);
   }
   if (bgr.depth() != CV_8U) bgr.convertTo(bgr, CV_8U, bgr.depth() == CV_32F ? 255.0 : 1.0);
-  const bool compare_photo = !photo.empty() && photo.size() == bgr.size() && photo.type() == CV_8UC3;
+  const bool compare_photo =
+      !photo.empty() && photo.size() == bgr.size() && photo.type() == CV_8UC3;
   const cv::Vec3b colours[5] = {palette::kHair, palette::kNotHair, palette::kHairShape,
                                 palette::kNotHairShape, palette::kRect};
   cv::Mat cls[5];
@@ -534,7 +546,8 @@ cv::Mat autoTrimap(const cv::Mat& bgr, bool* face_found, cv::Rect* face_out, cv:
   cv::Mat loge8;
   double lo = 0, hi = 0;
   cv::minMaxLoc(loge, &lo, &hi, nullptr, nullptr, sil);
-  loge.convertTo(loge8, CV_8U, 255.0 / std::max(1e-6, hi - lo), -lo * 255.0 / std::max(1e-6, hi - lo));
+  loge.convertTo(loge8, CV_8U, 255.0 / std::max(1e-6, hi - lo),
+                 -lo * 255.0 / std::max(1e-6, hi - lo));
   std::vector<uint8_t> inside;
   for (int y = 0; y < H; ++y)
     for (int x = 0; x < W; ++x)
@@ -635,15 +648,18 @@ SegmentResult segmentHair(const cv::Mat& bgr, const StrokeLabels& labels,
       // Inside the rectangle the guess stays probable (GrabCut's rectangle tool); without a
       // guess everything inside starts as probable hair.
       cv::Mat inside = trimap(labels.rect);
-      if (!options.auto_guess) inside.setTo(cv::GC_PR_FGD);
-      else inside.setTo(cv::GC_PR_BGD, inside == cv::GC_BGD);
+      if (!options.auto_guess)
+        inside.setTo(cv::GC_PR_FGD);
+      else
+        inside.setTo(cv::GC_PR_BGD, inside == cv::GC_BGD);
     }
     if (!labels.hair.empty()) trimap.setTo(cv::GC_FGD, labels.hair);
     if (!labels.not_hair.empty()) trimap.setTo(cv::GC_BGD, labels.not_hair);
   }
   res.trimap = trimap.clone();
   const int fg = cv::countNonZero(trimap == cv::GC_FGD) + cv::countNonZero(trimap == cv::GC_PR_FGD);
-  const int bgc = cv::countNonZero(trimap == cv::GC_BGD) + cv::countNonZero(trimap == cv::GC_PR_BGD);
+  const int bgc =
+      cv::countNonZero(trimap == cv::GC_BGD) + cv::countNonZero(trimap == cv::GC_PR_BGD);
   if (fg == 0) {
     res.warnings.push_back("segment[" + options.view +
                            "]: no hair found to start from (no strokes and the automatic guess "
@@ -691,8 +707,9 @@ std::vector<std::string> checkMask(const cv::Mat& mask, const std::string& what)
     throw Error(what + ": the mask is all hair (" + std::to_string(int(frac * 100)) +
                 " % of the image); a hair mask must leave the background out");
   if (frac == 0.0)
-    warnings.push_back(what + ": the mask has no hair at all; this view will not constrain the "
-                              "hull (draw a blue stroke on the hair or give a mask)");
+    warnings.push_back(what +
+                       ": the mask has no hair at all; this view will not constrain the "
+                       "hull (draw a blue stroke on the hair or give a mask)");
   else if (frac > 0.7)
     warnings.push_back(what + ": " + std::to_string(int(frac * 100)) +
                        " % of the image is hair; check the overlay");

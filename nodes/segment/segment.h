@@ -17,22 +17,22 @@ cv::Mat applyBrightness(const cv::Mat& bgr, Brightness preset);
 
 /// The stroke palette (BGR), the colours of the paper's Figure 3.
 namespace palette {
-const cv::Vec3b kHair(255, 0, 0);          ///< blue brush: hair
-const cv::Vec3b kNotHair(0, 0, 255);       ///< red brush: not hair
-const cv::Vec3b kHairShape(255, 255, 0);   ///< cyan: filled convex hair shape
-const cv::Vec3b kNotHairShape(0, 255, 255);///< yellow: filled convex not-hair shape
-const cv::Vec3b kRect(0, 255, 0);          ///< green: rectangle outline (GrabCut's rectangle)
+const cv::Vec3b kHair(255, 0, 0);            ///< blue brush: hair
+const cv::Vec3b kNotHair(0, 0, 255);         ///< red brush: not hair
+const cv::Vec3b kHairShape(255, 255, 0);     ///< cyan: filled convex hair shape
+const cv::Vec3b kNotHairShape(0, 255, 255);  ///< yellow: filled convex not-hair shape
+const cv::Vec3b kRect(0, 255, 0);            ///< green: rectangle outline (GrabCut's rectangle)
 }  // namespace palette
 
 /// A stroke of the YAML/JSON stroke-list form (see README.md).
 enum class StrokeTool { Hair, NotHair, HairShape, NotHairShape, Rect };
 struct Stroke {
   StrokeTool tool = StrokeTool::Hair;
-  double width = 12.0;                 ///< brush diameter in pixels of `StrokeList::size`
-  std::vector<cv::Point2d> points;     ///< polyline / polygon / two rectangle corners
+  double width = 12.0;              ///< brush diameter in pixels of `StrokeList::size`
+  std::vector<cv::Point2d> points;  ///< polyline / polygon / two rectangle corners
 };
 struct StrokeList {
-  cv::Size size;                 ///< image the coordinates refer to; empty = the photo's size
+  cv::Size size;  ///< image the coordinates refer to; empty = the photo's size
   std::vector<Stroke> strokes;
 };
 /// Reads a YAML (or JSON) stroke list; throws Error naming the file and the bad entry.
@@ -42,9 +42,9 @@ cv::Mat rasterizeStrokes(const StrokeList& list, cv::Size size);
 
 /// What a stroke image says, per pixel, after shapes are filled.
 struct StrokeLabels {
-  cv::Mat hair;      ///< CV_8U 255 where the user marked hair (brush or filled shape)
-  cv::Mat not_hair;  ///< CV_8U 255 where the user marked not hair
-  cv::Rect rect;     ///< GrabCut rectangle (empty if none drawn)
+  cv::Mat hair;        ///< CV_8U 255 where the user marked hair (brush or filled shape)
+  cv::Mat not_hair;    ///< CV_8U 255 where the user marked not hair
+  cv::Rect rect;       ///< GrabCut rectangle (empty if none drawn)
   bool empty() const;  ///< no mark at all
 };
 /// Classifies a stroke image (nearest palette colour within `threshold`, BGR distance, so
@@ -59,17 +59,17 @@ StrokeLabels resizeLabels(const StrokeLabels& labels, cv::Size size);
 cv::Mat scaleToHeight(const cv::Mat& img, int height);
 
 struct SegmentOptions {
-  std::string view;              ///< for messages
-  int iterations = 5;            ///< GrabCut iterations
-  bool auto_guess = true;        ///< automatic first guess where strokes leave pixels open
-  bool shapes_definite = true;   ///< filled shapes are definite (else probable) labels
+  std::string view;             ///< for messages
+  int iterations = 5;           ///< GrabCut iterations
+  bool auto_guess = true;       ///< automatic first guess where strokes leave pixels open
+  bool shapes_definite = true;  ///< filled shapes are definite (else probable) labels
 };
 
 struct SegmentResult {
-  cv::Mat mask;       ///< CV_8U, 255 = hair
-  cv::Mat trimap;     ///< GrabCut labels used to start (GC_BGD ... GC_PR_FGD)
+  cv::Mat mask;    ///< CV_8U, 255 = hair
+  cv::Mat trimap;  ///< GrabCut labels used to start (GC_BGD ... GC_PR_FGD)
   bool face_found = false;
-  cv::Rect face;      ///< face rectangle of the automatic guess (if found)
+  cv::Rect face;  ///< face rectangle of the automatic guess (if found)
   std::vector<std::string> warnings;
 };
 

@@ -1,7 +1,7 @@
 // Tests of the segmentation algorithm on constructed scenes with a known hair mask, and
 // (when present) on the synthetic samples' truth masks.
-#include "hairgraph/paths.h"
 #include "segment.h"
+#include "hairgraph/paths.h"
 
 #include <gtest/gtest.h>
 
@@ -76,8 +76,8 @@ TEST(Segment, StrokesGiveAccurateMask) {
   cv::line(strokes, {200, 200}, {340, 200}, cv::Scalar(palette::kHair), 8);  // hair
   cv::line(strokes, {150, 320}, {140, 430}, cv::Scalar(palette::kHair), 8);
   cv::line(strokes, {220, 400}, {320, 400}, cv::Scalar(palette::kNotHair), 8);  // face
-  cv::line(strokes, {40, 100}, {40, 600}, cv::Scalar(palette::kNotHair), 8);     // background
-  cv::line(strokes, {250, 600}, {290, 600}, cv::Scalar(palette::kNotHair), 8);   // neck
+  cv::line(strokes, {40, 100}, {40, 600}, cv::Scalar(palette::kNotHair), 8);    // background
+  cv::line(strokes, {250, 600}, {290, 600}, cv::Scalar(palette::kNotHair), 8);  // neck
   StrokeLabels labels = classifyStrokes(jpegRoundTrip(strokes, 85), cv::Mat(), 100);
   SegmentOptions opt;
   opt.view = "000";
@@ -130,9 +130,9 @@ TEST(Segment, FilledConvexShapesAndJpegColours) {
   cv::Mat yellow = strokes.clone();
   cv::rectangle(strokes, cv::Rect(220, 20, 40, 40), cv::Scalar(palette::kNotHairShape), 2);
   StrokeLabels l = classifyStrokes(jpegRoundTrip(strokes, 75), cv::Mat(), 100);
-  EXPECT_EQ(l.hair.at<uint8_t>(150, 100), 255);   // centre of the C
-  EXPECT_EQ(l.hair.at<uint8_t>(150, 125), 255);   // inside the hull near the opening
-  EXPECT_EQ(l.hair.at<uint8_t>(150, 145), 0);     // beyond the hull's chord
+  EXPECT_EQ(l.hair.at<uint8_t>(150, 100), 255);     // centre of the C
+  EXPECT_EQ(l.hair.at<uint8_t>(150, 125), 255);     // inside the hull near the opening
+  EXPECT_EQ(l.hair.at<uint8_t>(150, 145), 0);       // beyond the hull's chord
   EXPECT_EQ(l.not_hair.at<uint8_t>(40, 240), 255);  // inside the yellow outline
   EXPECT_EQ(l.hair.at<uint8_t>(40, 240), 0);
   EXPECT_EQ(l.not_hair.at<uint8_t>(150, 100), 0);
@@ -162,7 +162,8 @@ TEST(Segment, ResizingKeepsThinStrokes) {
 }
 
 TEST(Segment, StrokeListYaml) {
-  const std::string path = (std::filesystem::temp_directory_path() / "hg_strokes_test.yaml").string();
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "hg_strokes_test.yaml").string();
   {
     std::ofstream f(path);
     f << "version: 1\nsize: [270, 360]\nstrokes:\n"
@@ -278,7 +279,8 @@ TEST(Segment, SyntheticCaptureAgainstTruth) {
     ++n;
     if (pictures) {
       fs::create_directories(pictures);
-      writeImage(std::string(pictures) + "/" + view + "_auto.png", overlayPicture(photo, a.mask, {}));
+      writeImage(std::string(pictures) + "/" + view + "_auto.png",
+                 overlayPicture(photo, a.mask, {}));
       writeImage(std::string(pictures) + "/" + view + "_auto_err.png",
                  errorPicture(photo, a.mask, truth));
       writeImage(std::string(pictures) + "/" + view + "_strokes_err.png",

@@ -61,8 +61,9 @@ void run(NodeContext& ctx) {
   tp.head_is_outside = p.getBool("head_is_outside");
 
   if (tp.bend_deg > tp.theta_max_deg)
-    ctx.warn("bend_deg > theta_max: where the field at a root is the growth-mesh normal (as "
-             "diffuse seeds it) the first step is uncertain and many roots get 2-point strands");
+    ctx.warn(
+        "bend_deg > theta_max: where the field at a root is the growth-mesh normal (as "
+        "diffuse seeds it) the first step is uncertain and many roots get 2-point strands");
   const GridSet grids = readGrids(ctx.input("grid"));
   TriMesh mesh = readMesh(ctx.input("growth"));
   if (mesh.n_vertices() == 0) throw Error(ctx.input("growth") + ": growth mesh has no vertices");

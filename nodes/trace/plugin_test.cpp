@@ -37,7 +37,8 @@ TEST(TracePlugin, OneStrandPerGrowthVertexThroughFiles) {
   TriMesh m;
   std::vector<TriMesh::VertexHandle> vh;
   for (int j = 0; j < 4; ++j)
-    for (int i = 0; i < 4; ++i) vh.push_back(m.add_vertex(TriMesh::Point(-6 + 4 * i, 10 + 4 * j, 0)));
+    for (int i = 0; i < 4; ++i)
+      vh.push_back(m.add_vertex(TriMesh::Point(-6 + 4 * i, 10 + 4 * j, 0)));
   m.set_point(vh[15], TriMesh::Point(500, 500, 500));
   for (int j = 0; j < 3; ++j)
     for (int i = 0; i < 3; ++i) {

@@ -17,7 +17,8 @@ namespace hairgraph {
 OrientationField::OrientationField(const GridSet& grids) : frame_(grids.frame) {
   auto o = grids.vectors.find("orientation");
   if (o == grids.vectors.end()) throw Error("trace: the grid has no 'orientation' grid");
-  if (o->second.size() != frame_.size()) throw Error("trace: grid 'orientation' has the wrong size");
+  if (o->second.size() != frame_.size())
+    throw Error("trace: grid 'orientation' has the wrong size");
   orientation_ = o->second.data();
   auto hull = grids.scalars.find("hull");
   if (hull != grids.scalars.end() && hull->second.size() == frame_.size())
@@ -41,8 +42,8 @@ bool OrientationField::orientation(const Eigen::Vector3d& p_world, Eigen::Vector
     const Eigen::Vector3d o = orientation_[frame_.index(i, j, k)].cast<double>();
     const double n2 = o.squaredNorm();
     if (!(n2 > 1e-12)) continue;  // unknown voxel: contributes nothing
-    const double w = ((c & 1) ? fx : 1 - fx) * (((c >> 1) & 1) ? fy : 1 - fy) *
-                     (((c >> 2) & 1) ? fz : 1 - fz);
+    const double w =
+        ((c & 1) ? fx : 1 - fx) * (((c >> 1) & 1) ? fy : 1 - fy) * (((c >> 2) & 1) ? fz : 1 - fz);
     t.noalias() += (w / n2) * (o * o.transpose());
     wsum += w;
   }
@@ -127,7 +128,8 @@ TraceStop traceStrand(const OrientationField& field, const Eigen::Vector3d& p0,
     if (!field.insideHull(p)) now = UncertainCause::OutsideHull;
     if (params.head_is_outside) {
       const bool in_head = field.insideHead(p);
-      if (!in_head) left_head = true;
+      if (!in_head)
+        left_head = true;
       else if (left_head && now == UncertainCause::None)
         now = UncertainCause::Head;
     }

@@ -14,14 +14,14 @@ namespace hairgraph {
 
 /// Parameters of the tracker; defaults are the paper's.
 struct TraceParams {
-  double bend_deg = 45.0;        ///< G: the root normal is bent this much toward gravity (-Y)
-  int max_score = 4;             ///< score reset on certain steps; break when it reaches 0
-  double step = 0.75;            ///< delta, in voxels
-  double theta_max_deg = 50.0;   ///< turns sharper than this are "uncertain"
-  int smooth_iterations = 5;     ///< Iben et al. smoothing passes (0 = off)
-  double smooth_alpha = 1.0;     ///< Iben et al. smoothing length alpha, in voxels
-  double max_length = 400.0;     ///< safeguard: strands stop after this length, in voxels
-  bool head_is_outside = true;   ///< re-entering "inside_head" voxels counts as rule 1
+  double bend_deg = 45.0;       ///< G: the root normal is bent this much toward gravity (-Y)
+  int max_score = 4;            ///< score reset on certain steps; break when it reaches 0
+  double step = 0.75;           ///< delta, in voxels
+  double theta_max_deg = 50.0;  ///< turns sharper than this are "uncertain"
+  int smooth_iterations = 5;    ///< Iben et al. smoothing passes (0 = off)
+  double smooth_alpha = 1.0;    ///< Iben et al. smoothing length alpha, in voxels
+  double max_length = 400.0;    ///< safeguard: strands stop after this length, in voxels
+  bool head_is_outside = true;  ///< re-entering "inside_head" voxels counts as rule 1
 };
 
 /// Why a strand stopped (for statistics).
@@ -36,11 +36,11 @@ struct TraceStats {
   size_t points = 0;
   size_t stopped_by_score = 0;
   size_t stopped_by_length = 0;
-  size_t fallback = 0;          ///< roots that got the 2-point bent-normal strand
+  size_t fallback = 0;  ///< roots that got the 2-point bent-normal strand
   size_t roots_outside_hull = 0;
   /// Strands stopped by the score, by what started their final uncertain run.
   size_t ended_outside_hull = 0, ended_in_head = 0, ended_by_turn = 0, ended_without_field = 0;
-  double mean_length = 0;       ///< world units
+  double mean_length = 0;  ///< world units
   double max_length = 0;
 };
 

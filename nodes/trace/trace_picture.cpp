@@ -37,7 +37,8 @@ void drawView(const std::string& path, const Strands& s, const std::vector<Eigen
   const int width = std::max(64, static_cast<int>((hi.x() - lo.x()) * scale) + 2 * margin);
   cv::Mat img(height, width, CV_8UC3, cv::Scalar(255, 255, 255));
   auto px = [&](const Eigen::Vector3d& p) {
-    return cv::Point2d(margin + (p.dot(right) - lo.x()) * scale, margin + (hi.y() - p.dot(up)) * scale);
+    return cv::Point2d(margin + (p.dot(right) - lo.x()) * scale,
+                       margin + (hi.y() - p.dot(up)) * scale);
   };
   // Far strands first so nearer ones overdraw them.
   std::vector<size_t> order(s.count());
@@ -51,7 +52,8 @@ void drawView(const std::string& path, const Strands& s, const std::vector<Eigen
   constexpr int kShift = 3;  // sub-pixel line positions
   auto fix = [&](cv::Point2d q) { return cv::Point(cvRound(q.x * 8), cvRound(q.y * 8)); };
   for (size_t i : order) {
-    cv::Mat hsv(1, 1, CV_8UC3, cv::Scalar(static_cast<int>(180.0 * i / std::max<size_t>(1, s.count())), 200, 200));
+    cv::Mat hsv(1, 1, CV_8UC3,
+                cv::Scalar(static_cast<int>(180.0 * i / std::max<size_t>(1, s.count())), 200, 200));
     cv::Mat bgr;
     cv::cvtColor(hsv, bgr, cv::COLOR_HSV2BGR);
     const cv::Vec3b c = bgr.at<cv::Vec3b>(0, 0);
@@ -61,7 +63,8 @@ void drawView(const std::string& path, const Strands& s, const std::vector<Eigen
                cv::Scalar(c[0], c[1], c[2]), 1, cv::LINE_AA, kShift);
   }
   if (roots)
-    for (const auto& r : *roots) cv::circle(img, fix(px(r)), 2 * 8, cv::Scalar(0, 0, 0), -1, cv::LINE_AA, kShift);
+    for (const auto& r : *roots)
+      cv::circle(img, fix(px(r)), 2 * 8, cv::Scalar(0, 0, 0), -1, cv::LINE_AA, kShift);
   std::vector<uchar> png;
   if (!cv::imencode(".png", img, png)) throw Error(path + ": cannot encode picture");
   // Atomic: write a temporary file next to it, then rename.

@@ -129,7 +129,8 @@ TEST(TracePipeline, SyntheticBobThroughTheVolumeChain) {
   const Pose pose = readPose(t + "pose.yaml");
   const Strands truth_template = truth::readUscData(t + "strands.data");
   const TriMesh head = posed(readMesh(t + "head.obj"), pose);
-  TriMesh growth = posed(readMesh(std::string(HAIRGRAPH_SOURCE_DIR) + "/assets/ict/growth_mesh.obj"), pose);
+  TriMesh growth =
+      posed(readMesh(std::string(HAIRGRAPH_SOURCE_DIR) + "/assets/ict/growth_mesh.obj"), pose);
 
   // The hull node's default (a voxel is in when it is hair in more than 3 of 8 views) leaves
   // spikes of non-hair volume that strands run into; a stricter hull shows what trace does
@@ -142,7 +143,8 @@ TEST(TracePipeline, SyntheticBobThroughTheVolumeChain) {
     const std::vector<float> outer(hull.outer.begin(), hull.outer.end());
     const std::vector<float> hullf(hull.hull.begin(), hull.hull.end());
     const Orient3dResult o3 = computeOrientation3d(f, outer, orient, Orient3dParams{});
-    const DiffuseResult d = diffuseOrientation(f, hullf, o3.orientation, growth, head, DiffuseParams{});
+    const DiffuseResult d =
+        diffuseOrientation(f, hullf, o3.orientation, growth, head, DiffuseParams{});
 
     GridSet g;
     g.frame = f;
@@ -162,7 +164,8 @@ TEST(TracePipeline, SyntheticBobThroughTheVolumeChain) {
     TrimStats ts;
     const Strands trimmed = trimStrands(traced, 0.3, &ts);
     ASSERT_EQ(trimmed.count(), growth.n_vertices());
-    writeStrandPictures(testing::TempDir() + "trace_pipeline_bob_mv" + std::to_string(min_views), trimmed, &roots);
+    writeStrandPictures(testing::TempDir() + "trace_pipeline_bob_mv" + std::to_string(min_views),
+                        trimmed, &roots);
 
     // Compare in the template frame (cm).
     const TrueHair hair(truth_template);
@@ -190,14 +193,16 @@ TEST(TracePipeline, SyntheticBobThroughTheVolumeChain) {
     }
     const double precision = pts ? double(matched) / double(pts) : 0;
     std::printf(
-        "bob pipeline (truth masks + truth 2D maps, hull min_views %d): grid %dx%dx%d, %zu roots (%zu outside the "
+        "bob pipeline (truth masks + truth 2D maps, hull min_views %d): grid %dx%dx%d, %zu roots "
+        "(%zu outside the "
         "hull), trace %.1f ms: %zu fallback, %zu by score, %zu by max_length; mean length %.1f "
         "cm; trim cut %zu U-shapes; precision at 10 mm / 45 deg %.3f over %zu points; %zu guides "
         "leave the true hair by > 2 cm (worst %.2f cm, capped at 3)\n",
-        min_views, f.nx, f.ny, f.nz, st.strands, st.roots_outside_hull, ms, st.fallback, st.stopped_by_score,
-        st.stopped_by_length, len_sum / double(trimmed.count()), ts.trimmed, precision, pts,
-        leaving, worst);
-    std::printf("pictures: %strace_pipeline_bob_mv%d_front.png, _side.png\n", testing::TempDir().c_str(), min_views);
+        min_views, f.nx, f.ny, f.nz, st.strands, st.roots_outside_hull, ms, st.fallback,
+        st.stopped_by_score, st.stopped_by_length, len_sum / double(trimmed.count()), ts.trimmed,
+        precision, pts, leaving, worst);
+    std::printf("pictures: %strace_pipeline_bob_mv%d_front.png, _side.png\n",
+                testing::TempDir().c_str(), min_views);
     std::printf("U-shapes left after trim (fall and rise by > 2 cm): %zu\n", u_shapes);
     EXPECT_EQ(u_shapes, 0u);
     if (min_views == 5) {

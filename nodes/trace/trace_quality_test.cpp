@@ -1,8 +1,8 @@
 // Quality and speed of the tracker on fields made from real hairstyles: the true strands'
 // tangents are voxelised as tensors (like diffuse's output), trace starts from true roots, and
 // the traced strands are compared with the true ones. Prints figures; asserts loose bounds.
-#include "hairgraph/paths.h"
 #include <gtest/gtest.h>
+#include "hairgraph/paths.h"
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
@@ -196,8 +196,8 @@ void report(const char* name, const Quality& q) {
       "%s: grid %dx%dx%d, %zu roots, trace %.1f ms; mean distance to own true strand: median "
       "%.2f, p90 %.2f voxels; to nearest true hair: median %.2f voxels, %.0f %% of points "
       "within 1 voxel; length ratio (median) %.2f\n",
-      name, q.nx, q.ny, q.nz, q.roots, q.ms, q.median_own, q.p90_own, q.median_any,
-      100 * q.within1, q.length_ratio);
+      name, q.nx, q.ny, q.nz, q.roots, q.ms, q.median_own, q.p90_own, q.median_any, 100 * q.within1,
+      q.length_ratio);
 }
 
 void runOn(const std::string& path, const char* name) {
@@ -221,7 +221,8 @@ TEST(TraceQuality, HarolongoField) {
 TEST(TraceQuality, SyntheticBobTruth) {
   // HAIRGRAPH_SAMPLES_DIR overrides where the samples are (default: the source tree's).
   const char* dir = std::getenv("HAIRGRAPH_SAMPLES_DIR");
-  runOn(std::string(dir ? dir : HAIRGRAPH_SOURCE_DIR "/samples") + "/bob/truth/strands.data", "bob");
+  runOn(std::string(dir ? dir : HAIRGRAPH_SOURCE_DIR "/samples") + "/bob/truth/strands.data",
+        "bob");
 }
 
 TEST(TraceQuality, Timing200RootsOn90x67x67) {
@@ -264,13 +265,15 @@ TEST(TraceQuality, Timing200RootsOn90x67x67) {
   for (int rep = 0; rep < 5; ++rep) {
     const auto t0 = std::chrono::steady_clock::now();
     traceStrands(field, roots, normals, TraceParams(), &st);
-    best = std::min(best, std::chrono::duration<double, std::milli>(
-                              std::chrono::steady_clock::now() - t0).count());
+    best = std::min(
+        best,
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
   }
-  std::printf("timing: %zu roots on %dx%dx%d, %zu points (mean length %.0f voxels, %zu by score, "
-              "%zu fallback): best of 5 %.2f ms\n",
-              st.strands, g.frame.nx, g.frame.ny, g.frame.nz, st.points, st.mean_length,
-              st.stopped_by_score, st.fallback, best);
+  std::printf(
+      "timing: %zu roots on %dx%dx%d, %zu points (mean length %.0f voxels, %zu by score, "
+      "%zu fallback): best of 5 %.2f ms\n",
+      st.strands, g.frame.nx, g.frame.ny, g.frame.nz, st.points, st.mean_length,
+      st.stopped_by_score, st.fallback, best);
   EXPECT_EQ(st.strands, 200u);
   EXPECT_EQ(st.fallback, 0u);
   EXPECT_GT(st.mean_length, 30.0);

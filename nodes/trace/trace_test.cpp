@@ -149,8 +149,8 @@ TEST(Trace, FollowsCircularField) {
     r.x() = 0;
     return Vector3d(1, 0, 0).cross(r);
   });
-  const double radius = 6.0;  // 24 voxels
-  TraceParams p;             // the paper's settings, smoothing included
+  const double radius = 6.0;         // 24 voxels
+  TraceParams p;                     // the paper's settings, smoothing included
   p.max_length = M_PI * radius / h;  // half a turn
   const Vector3d root = c + Vector3d(0, radius, 0);
   TraceStop why;
@@ -176,8 +176,9 @@ TEST(Trace, LeavingTheHullStopsAfterMaxScoreOutsidePoints) {
   const int n = 40;
   const double h = 0.5;
   for (int max_score : {2, 4, 7}) {
-    GridSet g = makeGrid(n, h, [](const Vector3d&) { return Vector3d(0, -1, 0); },
-                         [](const Vector3d& c) { return c.y() > 6.0; });
+    GridSet g = makeGrid(
+        n, h, [](const Vector3d&) { return Vector3d(0, -1, 0); },
+        [](const Vector3d& c) { return c.y() > 6.0; });
     TraceParams p = rawParams();
     p.max_score = max_score;
     OrientationField f(g);
@@ -191,7 +192,8 @@ TEST(Trace, LeavingTheHullStopsAfterMaxScoreOutsidePoints) {
     // The last certain step lands outside; then max_score - 1 uncertain steps until the
     // score reaches 0: max_score points outside the hull.
     EXPECT_EQ(outside, max_score) << "max_score " << max_score;
-    for (size_t k = 0; k + max_score < s.size(); ++k) EXPECT_TRUE(f.insideHull(s[k].cast<double>()));
+    for (size_t k = 0; k + max_score < s.size(); ++k)
+      EXPECT_TRUE(f.insideHull(s[k].cast<double>()));
   }
 }
 
@@ -212,15 +214,16 @@ TEST(Trace, SharpTurnStops) {
 TEST(Trace, OneStrandPerRootAlways) {
   const int n = 30;
   const double h = 0.5;
-  GridSet g = makeGrid(n, h, [](const Vector3d&) { return Vector3d(0, -1, 0); },
-                       [](const Vector3d& c) { return c.x() < 10.0; });
+  GridSet g = makeGrid(
+      n, h, [](const Vector3d&) { return Vector3d(0, -1, 0); },
+      [](const Vector3d& c) { return c.x() < 10.0; });
   // Unknown orientation in one corner.
   for (int k = 0; k < 10; ++k)
     for (int j = 0; j < 10; ++j)
       for (int i = 0; i < 10; ++i) g.vectors["orientation"][g.frame.index(i, j, k)].setZero();
   OrientationField f(g);
-  std::vector<Vector3d> roots = {{5, 12, 5},  {12, 12, 5}, {1, 2, 1},   {100, 100, 100},
-                                 {5, 12, 5},  {-3, 4, 2},  {7, 14, 7},  {2, 2, 2}};
+  std::vector<Vector3d> roots = {{5, 12, 5}, {12, 12, 5}, {1, 2, 1},  {100, 100, 100},
+                                 {5, 12, 5}, {-3, 4, 2},  {7, 14, 7}, {2, 2, 2}};
   std::vector<Vector3d> normals = {{0, 0, 1}, {0, 0, 1}, {1, 0, 0},  {0, 0, 1},
                                    {0, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, -1}};
   TraceStats st;
@@ -256,7 +259,8 @@ TEST(Trace, SmoothingKeepsRootAndStraightLines) {
   smoothStrand(sm, 5, 0.5);
   EXPECT_EQ(sm[0], zig[0]);
   double amp = 0;
-  for (size_t k = 5; k + 5 < sm.size(); ++k) amp = std::max(amp, double(std::abs(sm[k].x() - sm[k + 1].x())));
+  for (size_t k = 5; k + 5 < sm.size(); ++k)
+    amp = std::max(amp, double(std::abs(sm[k].x() - sm[k + 1].x())));
   EXPECT_LT(amp, 0.2);  // was 0.4 between neighbours
   EXPECT_NEAR(sm.back().y(), zig.back().y(), 0.5);
 }

@@ -11,7 +11,7 @@ namespace hairgraph {
 
 struct TrimStats {
   size_t strands = 0;
-  size_t trimmed = 0;         ///< strands cut by the heuristic
+  size_t trimmed = 0;  ///< strands cut by the heuristic
   size_t points_removed = 0;
 };
 

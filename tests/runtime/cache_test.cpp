@@ -22,7 +22,8 @@ KeyIngredients sample() {
 
 TEST(CacheKey, SameIngredientsSameKeyWhateverThePaths) {
   KeyIngredients a = sample(), b = sample();
-  b.inputs[0].second[0].source = "/elsewhere/on/another/machine.png";  // paths are not part of the key
+  b.inputs[0].second[0].source =
+      "/elsewhere/on/another/machine.png";  // paths are not part of the key
   EXPECT_EQ(a.key(), b.key());
   EXPECT_EQ(a.key().size(), 32u);
   EXPECT_EQ(a.text(), b.text());
@@ -40,9 +41,13 @@ TEST(CacheKey, EveryIngredientChangesTheKey) {
       [](KeyIngredients& k) { k.params["extra"] = "1"; },
       [](KeyIngredients& k) { k.inputs[0].second[0].hash[5] = 'f'; },
       [](KeyIngredients& k) { k.inputs[0].second[0].view = "000"; },
-      [](KeyIngredients& k) { k.inputs[1].second.push_back({"00000000000000000000000000000000", "", ""}); },
+      [](KeyIngredients& k) {
+        k.inputs[1].second.push_back({"00000000000000000000000000000000", "", ""});
+      },
       // No value can impersonate another field.
-      [](KeyIngredients& k) { k.params = {{"kernel", "9\nparam 7:sigma_u 3:1.8"}}; },
+      [](KeyIngredients& k) {
+        k.params = {{"kernel", "9\nparam 7:sigma_u 3:1.8"}};
+      },
   };
   std::set<std::string> keys{k0};
   for (auto& change : changes) {

@@ -68,19 +68,25 @@ TEST(Capture, DuplicateViews) {
   EXPECT_NE(loadError(d / "c").find("duplicate view 045"), std::string::npos) << loadError(d / "c");
   fs::create_directories(d / "y");
   writeGrey(d / "y/a.png", 16, 8, [](int, int) { return 9; });
-  writeText(d / "y/capture.yaml", "views:\n  - { name: a, image: a.png, azimuth: 0 }\n  - { name: a, image: a.png, azimuth: 10 }\n");
-  EXPECT_NE(loadError(d / "y").find("capture.yaml:3:5: duplicate view 'a'"), std::string::npos) << loadError(d / "y");
+  writeText(d / "y/capture.yaml",
+            "views:\n  - { name: a, image: a.png, azimuth: 0 }\n  - { name: a, image: a.png, "
+            "azimuth: 10 }\n");
+  EXPECT_NE(loadError(d / "y").find("capture.yaml:3:5: duplicate view 'a'"), std::string::npos)
+      << loadError(d / "y");
 }
 
 TEST(Capture, MissingViewFiles) {
   TempDir d;
   makeCapture(d / "c", {"000"});
   writeGrey(d / "c/090.strokes.png", 16, 8, [](int, int) { return 0; });
-  EXPECT_NE(loadError(d / "c").find("090.strokes.png belongs to view 090, which has no photo"), std::string::npos)
+  EXPECT_NE(loadError(d / "c").find("090.strokes.png belongs to view 090, which has no photo"),
+            std::string::npos)
       << loadError(d / "c");
   fs::create_directories(d / "y");
   writeText(d / "y/capture.yaml", "views:\n  - { name: a, image: a.png, azimuth: 0 }\n");
-  EXPECT_NE(loadError(d / "y").find("image file " + (d.path() / "y/a.png").string() + " does not exist"), std::string::npos)
+  EXPECT_NE(
+      loadError(d / "y").find("image file " + (d.path() / "y/a.png").string() + " does not exist"),
+      std::string::npos)
       << loadError(d / "y");
 }
 
@@ -88,7 +94,8 @@ TEST(Capture, UnreadablePhoto) {
   TempDir d;
   makeCapture(d / "c", {"000"});
   writeText(d / "c/045.jpg", "this is not a jpeg");
-  EXPECT_NE(loadError(d / "c").find("cannot read photo " + fs::canonical(d.path()).string() + "/c/045.jpg"),
+  EXPECT_NE(loadError(d / "c").find("cannot read photo " + fs::canonical(d.path()).string() +
+                                    "/c/045.jpg"),
             std::string::npos)
       << loadError(d / "c");
 }

@@ -36,9 +36,11 @@ class GraphTest : public ::testing::Test {
     EXPECT_EQ(e.loc().file, dir / "g.yaml") << e.what();
     EXPECT_EQ(e.loc().line, line) << e.what();
     EXPECT_EQ(e.loc().column, column) << e.what();
-    EXPECT_NE(e.message().find(text), std::string::npos) << "message: " << e.message() << "\nwanted: " << text;
+    EXPECT_NE(e.message().find(text), std::string::npos)
+        << "message: " << e.message() << "\nwanted: " << text;
     // The printed form leads with file:line:column.
-    std::string where = dir / "g.yaml" + ":" + std::to_string(line) + ":" + std::to_string(column) + ": error: ";
+    std::string where =
+        dir / "g.yaml" + ":" + std::to_string(line) + ":" + std::to_string(column) + ": error: ";
     EXPECT_EQ(std::string(e.what()).rfind(where, 0), 0u) << e.what();
   }
 
@@ -52,8 +54,9 @@ TEST_F(GraphTest, ParsesAndExpandsPerViewAndGatheringNodes) {
   ASSERT_EQ(p.instances.size(), 9u);
   std::vector<std::string> ids;
   for (const auto& i : p.instances) ids.push_back(i.id);
-  EXPECT_EQ(ids, (std::vector<std::string>{"scale[000]", "scale[090]", "scale[180]", "scale[270]", "threshold[000]",
-                                           "threshold[090]", "threshold[180]", "threshold[270]", "sum"}));
+  EXPECT_EQ(ids, (std::vector<std::string>{"scale[000]", "scale[090]", "scale[180]", "scale[270]",
+                                           "threshold[000]", "threshold[090]", "threshold[180]",
+                                           "threshold[270]", "sum"}));
   // Per-view to per-view: the same view.
   const Instance& t90 = p.instances[p.find("threshold[090]")];
   ASSERT_EQ(t90.inputs[0].items.size(), 1u);
@@ -80,14 +83,16 @@ TEST_F(GraphTest, ParsesAndExpandsPerViewAndGatheringNodes) {
 }
 
 TEST_F(GraphTest, PerViewInputFromANodeWithoutThatView) {
-  expectError(R"(nodes:
+  expectError(
+      R"(nodes:
   scale: { type: toy_scale, foreach: ["090", "000"], inputs: { image: capture.image } }
   t:
     type: toy_threshold
     foreach: views
     inputs: { image: scale.image }
 )",
-              6, 22, "required input 'image' of t[180] is empty: node 'scale' has no instance for view 180");
+      6, 22,
+      "required input 'image' of t[180] is empty: node 'scale' has no instance for view 180");
 }
 
 TEST_F(GraphTest, ForeachListRestrictsViews) {
@@ -110,11 +115,12 @@ TEST_F(GraphTest, ForeachListRestrictsViews) {
 }
 
 TEST_F(GraphTest, CaptureLevelFiles) {
-  const char* g = "nodes:\n  t:\n    type: toy_sum\n    inputs: { masks: capture.mask, extra: capture.pose }\n";
+  const char* g =
+      "nodes:\n  t:\n    type: toy_sum\n    inputs: { masks: capture.mask, extra: capture.pose }\n";
   writeGrey(dir / "cap/090.mask.png", 16, 8, [](int, int) { return 255; });
   capture = Capture::load(dir / "cap");
   Plan p = plan(g);
-  EXPECT_TRUE(p.instances[0].inputs[1].items.empty());  // optional, absent
+  EXPECT_TRUE(p.instances[0].inputs[1].items.empty());   // optional, absent
   ASSERT_EQ(p.instances[0].inputs[0].items.size(), 1u);  // only 090 has a mask
   EXPECT_EQ(p.instances[0].inputs[0].items[0].view->name, "090");
   writeText(dir / "cap/pose.yaml", "s: 1\n");
@@ -157,57 +163,79 @@ TEST_F(GraphTest, UnknownParameterListsTheExistingOnesAndSuggests) {
     params:
       factr: 2
 )",
-              7, 7, "node 's' (type toy_scale) has no parameter 'factr' (parameters: factor, offset, invert); did you mean 'factor'?");
+              7, 7,
+              "node 's' (type toy_scale) has no parameter 'factr' (parameters: factor, offset, "
+              "invert); did you mean 'factor'?");
 }
 
 TEST_F(GraphTest, WrongParameterType) {
-  expectError("nodes:\n  s:\n    type: toy_scale\n    foreach: views\n    inputs: { image: capture.image }\n"
-              "    params: { factor: big }\n",
-              6, 23, "parameter 'factor' of node 's' must be a number, not 'big'");
-  expectError("nodes:\n  s:\n    type: toy_scale\n    foreach: views\n    inputs: { image: capture.image }\n"
-              "    params: { offset: 1.5 }\n",
-              6, 23, "must be an integer, not '1.5'");
-  expectError("nodes:\n  s:\n    type: toy_scale\n    foreach: views\n    inputs: { image: capture.image }\n"
-              "    params: { invert: maybe }\n",
-              6, 23, "must be a boolean");
-  expectError("nodes:\n  s:\n    type: toy_scale\n    foreach: views\n    inputs: { image: capture.image }\n"
-              "    params: { factor: [1, 2] }\n",
-              6, 23, "must be a number, not a list");
+  expectError(
+      "nodes:\n  s:\n    type: toy_scale\n    foreach: views\n    inputs: { image: capture.image "
+      "}\n"
+      "    params: { factor: big }\n",
+      6, 23, "parameter 'factor' of node 's' must be a number, not 'big'");
+  expectError(
+      "nodes:\n  s:\n    type: toy_scale\n    foreach: views\n    inputs: { image: capture.image "
+      "}\n"
+      "    params: { offset: 1.5 }\n",
+      6, 23, "must be an integer, not '1.5'");
+  expectError(
+      "nodes:\n  s:\n    type: toy_scale\n    foreach: views\n    inputs: { image: capture.image "
+      "}\n"
+      "    params: { invert: maybe }\n",
+      6, 23, "must be a boolean");
+  expectError(
+      "nodes:\n  s:\n    type: toy_scale\n    foreach: views\n    inputs: { image: capture.image "
+      "}\n"
+      "    params: { factor: [1, 2] }\n",
+      6, 23, "must be a number, not a list");
 }
 
 TEST_F(GraphTest, ParameterOutOfRange) {
-  expectError("nodes:\n  s:\n    type: toy_scale\n    foreach: views\n    inputs: { image: capture.image }\n"
-              "    params: { factor: 20 }\n",
-              6, 23, "parameter 'factor' of node 's' must be in [0, 10], not 20");
-  expectError("nodes:\n  t:\n    type: toy_sum\n    inputs: { masks: capture.mask }\n"
-              "    params: { weights: [1, -3] }\n",
-              5, 24, "element 1 must be in [0, 100], not -3");
+  expectError(
+      "nodes:\n  s:\n    type: toy_scale\n    foreach: views\n    inputs: { image: capture.image "
+      "}\n"
+      "    params: { factor: 20 }\n",
+      6, 23, "parameter 'factor' of node 's' must be in [0, 10], not 20");
+  expectError(
+      "nodes:\n  t:\n    type: toy_sum\n    inputs: { masks: capture.mask }\n"
+      "    params: { weights: [1, -3] }\n",
+      5, 24, "element 1 must be in [0, 100], not -3");
 }
 
 TEST_F(GraphTest, StringParameterNotAChoice) {
-  expectError("nodes:\n  t:\n    type: toy_sum\n    inputs: { masks: capture.mask }\n    params: { mode: cout }\n",
-              5, 21, "must be one of count, fraction, not 'cout'; did you mean 'count'?");
+  expectError(
+      "nodes:\n  t:\n    type: toy_sum\n    inputs: { masks: capture.mask }\n    params: { mode: "
+      "cout }\n",
+      5, 21, "must be one of count, fraction, not 'cout'; did you mean 'count'?");
 }
 
 TEST_F(GraphTest, UnknownInputPort) {
-  expectError("nodes:\n  s:\n    type: toy_scale\n    foreach: views\n    inputs:\n      imgae: capture.image\n",
-              6, 7, "node 's' (type toy_scale) has no input 'imgae' (inputs: image); did you mean 'image'?");
+  expectError(
+      "nodes:\n  s:\n    type: toy_scale\n    foreach: views\n    inputs:\n      imgae: "
+      "capture.image\n",
+      6, 7,
+      "node 's' (type toy_scale) has no input 'imgae' (inputs: image); did you mean 'image'?");
 }
 
 TEST_F(GraphTest, UnknownOutputPort) {
-  expectError(R"(nodes:
+  expectError(
+      R"(nodes:
   s: { type: toy_scale, foreach: views, inputs: { image: capture.image } }
   t:
     type: toy_threshold
     foreach: views
     inputs: { image: s.imag }
 )",
-              6, 22, "node 's' (type toy_scale) has no output 'imag' (outputs: image); did you mean 'image'?");
+      6, 22,
+      "node 's' (type toy_scale) has no output 'imag' (outputs: image); did you mean 'image'?");
 }
 
 TEST_F(GraphTest, UnknownSourceNode) {
-  expectError("nodes:\n  t:\n    type: toy_threshold\n    foreach: views\n    inputs: { image: scael.image }\n",
-              5, 22, "'scael.image' names no node 'scael'");
+  expectError(
+      "nodes:\n  t:\n    type: toy_threshold\n    foreach: views\n    inputs: { image: scael.image "
+      "}\n",
+      5, 22, "'scael.image' names no node 'scael'");
 }
 
 TEST_F(GraphTest, PortTypeMismatch) {
@@ -218,9 +246,12 @@ TEST_F(GraphTest, PortTypeMismatch) {
     inputs:
       masks: s.image
 )",
-              6, 14, "port type mismatch: input 'masks' of node 'sum' takes mask, but s.image is image");
-  expectError("nodes:\n  s:\n    type: toy_scale\n    foreach: views\n    inputs: { image: capture.mask }\n",
-              5, 22, "takes image, but capture.mask is mask");
+              6, 14,
+              "port type mismatch: input 'masks' of node 'sum' takes mask, but s.image is image");
+  expectError(
+      "nodes:\n  s:\n    type: toy_scale\n    foreach: views\n    inputs: { image: capture.mask "
+      "}\n",
+      5, 22, "takes image, but capture.mask is mask");
 }
 
 TEST_F(GraphTest, Cycle) {
@@ -243,8 +274,10 @@ TEST_F(GraphTest, MissingRequiredInput) {
 }
 
 TEST_F(GraphTest, ForeachOverAViewTheCaptureLacks) {
-  expectError("nodes:\n  s:\n    type: toy_scale\n    foreach: [\"000\", \"045\"]\n    inputs: { image: capture.image }\n",
-              4, 22, "node 's' runs on view '045', which capture");
+  expectError(
+      "nodes:\n  s:\n    type: toy_scale\n    foreach: [\"000\", \"045\"]\n    inputs: { image: "
+      "capture.image }\n",
+      4, 22, "node 's' runs on view '045', which capture");
 }
 
 TEST_F(GraphTest, PerViewOutputIntoAPlainInputOfAGatheringNode) {
@@ -260,23 +293,32 @@ TEST_F(GraphTest, PerViewOutputIntoAPlainInputOfAGatheringNode) {
 TEST_F(GraphTest, RequiredCaptureFileAbsentForAView) {
   // toy_threshold's strokes port is optional, so absence is fine there; a required port
   // fed by an absent optional capture file is an error naming the file.
-  expectError("nodes:\n  s:\n    type: toy_scale\n    foreach: views\n    inputs: { image: capture.landmarks }\n",
-              5, 22, "takes image, but capture.landmarks is landmarks");
-  expectError("nodes:\n  t:\n    type: toy_sum\n    inputs: { masks: capture.mask, extra: capture.pose }\n", 4, 22,
-              "required input 'masks' of t is empty: capture " + capture.dir + " has no NNN.mask.png");
+  expectError(
+      "nodes:\n  s:\n    type: toy_scale\n    foreach: views\n    inputs: { image: "
+      "capture.landmarks }\n",
+      5, 22, "takes image, but capture.landmarks is landmarks");
+  expectError(
+      "nodes:\n  t:\n    type: toy_sum\n    inputs: { masks: capture.mask, extra: capture.pose }\n",
+      4, 22,
+      "required input 'masks' of t is empty: capture " + capture.dir + " has no NNN.mask.png");
 }
 
 TEST_F(GraphTest, UnknownKeysAreErrors) {
   expectError("nodes:\n  s:\n    type: toy_scale\n    param: { factor: 2 }\n", 4, 5,
-              "unknown key 'param' in node 's' (known: type, foreach, inputs, params, doc); did you mean 'params'?");
+              "unknown key 'param' in node 's' (known: type, foreach, inputs, params, doc); did "
+              "you mean 'params'?");
   expectError("nodse:\n  s: { type: toy_scale }\n", 1, 1, "unknown key 'nodse' in the graph");
 }
 
 TEST_F(GraphTest, OutputsNeedViewForPerViewNodes) {
-  expectError("nodes:\n  s: { type: toy_scale, foreach: views, inputs: { image: capture.image } }\noutputs:\n  x.png: s.image\n",
-              4, 3, "node 's' is per view: the output path needs '{view}'");
-  expectError("nodes:\n  s: { type: toy_scale, foreach: views, inputs: { image: capture.image } }\noutputs:\n  x.png: s.img\n",
-              4, 10, "has no output 'img'");
+  expectError(
+      "nodes:\n  s: { type: toy_scale, foreach: views, inputs: { image: capture.image } "
+      "}\noutputs:\n  x.png: s.image\n",
+      4, 3, "node 's' is per view: the output path needs '{view}'");
+  expectError(
+      "nodes:\n  s: { type: toy_scale, foreach: views, inputs: { image: capture.image } "
+      "}\noutputs:\n  x.png: s.img\n",
+      4, 10, "has no output 'img'");
 }
 
 TEST_F(GraphTest, SetErrors) {

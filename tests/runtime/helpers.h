@@ -53,23 +53,27 @@ inline std::string readText(const std::string& path) {
 }
 
 /// A grey 8-bit image; value(x, y) gives each pixel.
-inline void writeGrey(const std::string& path, int w, int h, const std::function<int(int, int)>& value) {
+inline void writeGrey(const std::string& path, int w, int h,
+                      const std::function<int(int, int)>& value) {
   std::vector<unsigned char> px((size_t)w * h);
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) px[(size_t)y * w + x] = (unsigned char)value(x, y);
   auto out = OIIO::ImageOutput::create(path);
   OIIO::ImageSpec spec(w, h, 1, OIIO::TypeDesc::UINT8);
-  ASSERT_TRUE(out && out->open(path, spec) && out->write_image(OIIO::TypeDesc::UINT8, px.data()) && out->close());
+  ASSERT_TRUE(out && out->open(path, spec) && out->write_image(OIIO::TypeDesc::UINT8, px.data()) &&
+              out->close());
 }
 
 /// View v's photo: a horizontal ramp whose brightness depends on the view.
 inline int toyPixel(int view_index, int x, int /*y*/) { return (x * 16 + view_index * 20) % 256; }
 
 /// A capture with the given views (photos 16 x 8 PNG).
-inline void makeCapture(const std::string& dir, const std::vector<std::string>& views = {"000", "090", "180", "270"}) {
+inline void makeCapture(const std::string& dir,
+                        const std::vector<std::string>& views = {"000", "090", "180", "270"}) {
   fs::create_directories(dir);
   for (size_t i = 0; i < views.size(); ++i)
-    writeGrey(dir + "/" + views[i] + ".png", 16, 8, [&](int x, int y) { return toyPixel((int)i, x, y); });
+    writeGrey(dir + "/" + views[i] + ".png", 16, 8,
+              [&](int x, int y) { return toyPixel((int)i, x, y); });
 }
 
 struct CliResult {
@@ -99,7 +103,8 @@ inline CliResult runCli(const std::string& args, const std::string& env = toyEnv
 inline std::map<std::string, std::string> reportStatuses(const std::string& path) {
   std::map<std::string, std::string> s;
   auto j = nlohmann::json::parse(readText(path));
-  for (const auto& n : j.at("nodes")) s[n.at("id").get<std::string>()] = n.at("status").get<std::string>();
+  for (const auto& n : j.at("nodes"))
+    s[n.at("id").get<std::string>()] = n.at("status").get<std::string>();
   return s;
 }
 

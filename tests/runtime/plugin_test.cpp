@@ -1,6 +1,6 @@
 // Plugin loading: the search path, the descriptor, and refusal of another ABI.
-#include "hairgraph/paths.h"
 #include "hairgraph/plugin.h"
+#include "hairgraph/paths.h"
 
 #include "helpers.h"
 
@@ -31,7 +31,9 @@ TEST(Plugin, WrongAbiIsRefusedNamingTheFileAndBothVersions) {
     std::string m = e.what();
     EXPECT_NE(m.find(file), std::string::npos) << m;
     EXPECT_NE(m.find("ABI version " + std::to_string(kAbiVersion + 1)), std::string::npos) << m;
-    EXPECT_NE(m.find("this hairgraph uses ABI version " + std::to_string(kAbiVersion)), std::string::npos) << m;
+    EXPECT_NE(m.find("this hairgraph uses ABI version " + std::to_string(kAbiVersion)),
+              std::string::npos)
+        << m;
   }
   PluginRegistry r({HAIRGRAPH_BAD_PLUGIN_DIR});
   EXPECT_THROW(r.find("toy_badabi"), Error);
@@ -60,7 +62,8 @@ TEST(Plugin, CliRefusesTheWrongAbiInAGraph) {
   auto r = runCli("run " + d / "g.yaml" + " --capture " + d / "cap" + " --cache " + d / "cache",
                   std::string("HAIRGRAPH_PLUGIN_PATH=") + HAIRGRAPH_BAD_PLUGIN_DIR + " ");
   EXPECT_EQ(r.code, 2) << r.output;
-  EXPECT_NE(r.output.find("toy_badabi.so was built for plugin ABI version"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("toy_badabi.so was built for plugin ABI version"), std::string::npos)
+      << r.output;
 }
 
 }  // namespace

@@ -18,8 +18,8 @@ class RunTest : public ::testing::Test {
     writeText(dir / "g.yaml", kToyGraph);
   }
   std::string args(const std::string& extra = "", const std::string& report = "report.json") {
-    return "run " + dir / "g.yaml" + " --capture " + dir / "cap" + " --cache " + dir / "cache" + " --out " +
-           dir / "out" + " --report " + dir / report + " " + extra;
+    return "run " + dir / "g.yaml" + " --capture " + dir / "cap" + " --cache " + dir / "cache" +
+           " --out " + dir / "out" + " --report " + dir / report + " " + extra;
   }
   std::map<std::string, std::string> run(const std::string& extra = "") {
     auto r = runCli(args(extra));
@@ -94,7 +94,8 @@ TEST_F(RunTest, ChangingOneViewRerunsOnlyThatChainAndTheGatheringNode) {
 TEST_F(RunTest, EarlyCutoffStopsWhereTheBytesRepeat) {
   run();
   // One pixel one level brighter: the scaled image changes, its mask does not.
-  writeGrey(dir / "cap/090.png", 16, 8, [](int x, int y) { return toyPixel(1, x, y) + (x == 0 && y == 0); });
+  writeGrey(dir / "cap/090.png", 16, 8,
+            [](int x, int y) { return toyPixel(1, x, y) + (x == 0 && y == 0); });
   auto s = run();
   EXPECT_EQ(ran(s), (std::set<std::string>{"scale[090]", "threshold[090]"}));
   EXPECT_EQ(s.at("sum"), "cached");
@@ -129,19 +130,25 @@ TEST_F(RunTest, OnlyRunsTheNamedInstanceAndWhatItNeeds) {
 }
 
 TEST_F(RunTest, ValidationErrorsStopBeforeAnythingRuns) {
-  writeText(dir / "g.yaml", toyGraphWith("  bad:\n    type: toy_sum\n    inputs: { masks: scale.image }\n"));
+  writeText(dir / "g.yaml",
+            toyGraphWith("  bad:\n    type: toy_sum\n    inputs: { masks: scale.image }\n"));
   auto r = runCli(args());
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.output.find(dir / "g.yaml" + ":18:22: error: port type mismatch"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(dir / "g.yaml" + ":18:22: error: port type mismatch"), std::string::npos)
+      << r.output;
   EXPECT_FALSE(fs::exists(dir / "cache/entries")) << "nothing may run";
 }
 
 TEST_F(RunTest, NodeErrorExitsNonZeroAndKeepsTheCache) {
   writeText(dir / "in.txt", "x");
-  writeText(dir / "g.yaml", toyGraphWith("  slow:\n    type: toy_slow\n    inputs: { in: in.txt }\n    params: { fail: true }\n"));
+  writeText(
+      dir / "g.yaml",
+      toyGraphWith(
+          "  slow:\n    type: toy_slow\n    inputs: { in: in.txt }\n    params: { fail: true }\n"));
   auto r = runCli(args("--jobs 1"));
   EXPECT_EQ(r.code, 1) << r.output;
-  EXPECT_NE(r.output.find("error: slow (toy_slow): toy_slow failed on purpose"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("error: slow (toy_slow): toy_slow failed on purpose"), std::string::npos)
+      << r.output;
   auto s = reportStatuses(dir / "report.json");
   EXPECT_EQ(s.at("slow"), "failed");
   Cache c(dir / "cache");
@@ -153,26 +160,32 @@ TEST_F(RunTest, NodeErrorExitsNonZeroAndKeepsTheCache) {
   s = reportStatuses(dir / "report.json");
   EXPECT_EQ(s.at("slow"), "ran");
   EXPECT_EQ(s.size(), 10u);
-  for (const auto& [id, st] : s) EXPECT_TRUE(id == "slow" || st == "cached") << id << " was not cached by the failed run";
+  for (const auto& [id, st] : s)
+    EXPECT_TRUE(id == "slow" || st == "cached") << id << " was not cached by the failed run";
 }
 
 TEST_F(RunTest, ExplainSaysWhatDiffers) {
-  auto e = runCli("explain " + dir / "g.yaml" + " --capture " + dir / "cap" + " --cache " + dir / "cache");
+  auto e = runCli("explain " + dir / "g.yaml" + " --capture " + dir / "cap" + " --cache " +
+                  dir / "cache");
   EXPECT_EQ(e.code, 0) << e.output;
   EXPECT_NE(e.output.find("scale[000]: would run: no cache entry"), std::string::npos) << e.output;
-  EXPECT_NE(e.output.find("sum: would run unless upstream reproduces its bytes"), std::string::npos) << e.output;
+  EXPECT_NE(e.output.find("sum: would run unless upstream reproduces its bytes"), std::string::npos)
+      << e.output;
   run();
-  e = runCli("explain " + dir / "g.yaml" + " --capture " + dir / "cap" + " --cache " + dir / "cache");
+  e = runCli("explain " + dir / "g.yaml" + " --capture " + dir / "cap" + " --cache " +
+             dir / "cache");
   EXPECT_NE(e.output.find("0 of 9 instances would run"), std::string::npos) << e.output;
   EXPECT_NE(e.output.find("sum: cached"), std::string::npos) << e.output;
   writeGrey(dir / "cap/180.png", 16, 8, [](int x, int) { return x; });
-  e = runCli("explain " + dir / "g.yaml" + " --capture " + dir / "cap" + " --cache " + dir / "cache" +
-             " --set scale.factor=3");
-  EXPECT_NE(e.output.find("scale[000]: would run: parameter factor: 2 -> 3"), std::string::npos) << e.output;
+  e = runCli("explain " + dir / "g.yaml" + " --capture " + dir / "cap" + " --cache " +
+             dir / "cache" + " --set scale.factor=3");
+  EXPECT_NE(e.output.find("scale[000]: would run: parameter factor: 2 -> 3"), std::string::npos)
+      << e.output;
   std::string cap = fs::canonical(dir / "cap").string();
-  EXPECT_NE(e.output.find("scale[180]: would run: parameter factor: 2 -> 3; input image: content of " + cap +
-                          "/180.png changed"),
-            std::string::npos)
+  EXPECT_NE(
+      e.output.find("scale[180]: would run: parameter factor: 2 -> 3; input image: content of " +
+                    cap + "/180.png changed"),
+      std::string::npos)
       << e.output;
 }
 
@@ -180,15 +193,17 @@ TEST_F(RunTest, KeysDoNotDependOnWhereTheCaptureOrCacheLives) {
   run();
   auto keys = [](const std::string& report) {
     std::map<std::string, std::string> k;
-    for (const auto& n : nlohmann::json::parse(readText(report)).at("nodes")) k[n.at("id")] = n.at("key");
+    for (const auto& n : nlohmann::json::parse(readText(report)).at("nodes"))
+      k[n.at("id")] = n.at("key");
     return k;
   };
   auto a = keys(dir / "report.json");
   fs::create_directories(dir / "elsewhere");
   fs::copy(dir / "cap", dir / "elsewhere/capture2");
   fs::copy(dir / "g.yaml", dir / "elsewhere/graph.yaml");
-  auto r = runCli("run " + dir / "elsewhere/graph.yaml" + " --capture " + dir / "elsewhere/capture2" + " --cache " +
-                  dir / "cache2" + " --out " + dir / "out2" + " --report " + dir / "report2.json");
+  auto r = runCli("run " + dir / "elsewhere/graph.yaml" + " --capture " +
+                  dir / "elsewhere/capture2" + " --cache " + dir / "cache2" + " --out " +
+                  dir / "out2" + " --report " + dir / "report2.json");
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_EQ(keys(dir / "report2.json"), a);
 }
@@ -203,7 +218,9 @@ TEST_F(RunTest, CacheCommands) {
   r = runCli("cache gc --cache " + dir / "cache");
   EXPECT_EQ(r.code, 0) << r.output;
   r = runCli("cache du --cache " + dir / "cache");
-  EXPECT_NE(r.output.find("in 9 entries"), std::string::npos) << "gc keeps the latest run's entries\n" << r.output;
+  EXPECT_NE(r.output.find("in 9 entries"), std::string::npos)
+      << "gc keeps the latest run's entries\n"
+      << r.output;
   EXPECT_TRUE(ran(run("--set threshold.level=100")).empty());
   r = runCli("cache clear --cache " + dir / "cache");
   EXPECT_EQ(r.code, 0);
@@ -229,7 +246,8 @@ pid_t spawnCli(const std::string& args, const std::string& log) {
   pid_t pid = fork();
   if (pid == 0) {
     setenv("HAIRGRAPH_PLUGIN_PATH", HAIRGRAPH_TOY_PLUGIN_DIR, 1);
-    std::string cmd = std::string("exec ") + HAIRGRAPH_CLI + " " + args + " >" + log + " 2>&1 </dev/null";
+    std::string cmd =
+        std::string("exec ") + HAIRGRAPH_CLI + " " + args + " >" + log + " 2>&1 </dev/null";
     execl("/bin/sh", "sh", "-c", cmd.c_str(), (char*)nullptr);
     _exit(127);
   }
@@ -262,13 +280,15 @@ TEST_F(RunTest, SigkillInTheMiddleOfAWriteLeavesAUsableCache) {
   bool writing = false;
   while (!writing) {
     std::error_code ec;
-    for (fs::directory_iterator it(dir / "cache/tmp", ec), end; !ec && it != end; it.increment(ec)) {
+    for (fs::directory_iterator it(dir / "cache/tmp", ec), end; !ec && it != end;
+         it.increment(ec)) {
       fs::path f = it->path() / "outputs/out.bin";
       if (fs::exists(f, ec) && fs::file_size(f, ec) > 100000) writing = true;
     }
     if (writing) break;
     int status = 0;
-    ASSERT_EQ(waitpid(pid, &status, WNOHANG), 0) << "the run ended before the kill:\n" << readText(dir / "log1.txt");
+    ASSERT_EQ(waitpid(pid, &status, WNOHANG), 0) << "the run ended before the kill:\n"
+                                                 << readText(dir / "log1.txt");
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   kill(pid, SIGKILL);
@@ -290,8 +310,9 @@ TEST_F(RunTest, TwoConcurrentRunsShareOneCacheSafely) {
   writeText(dir / "in.txt", "input");
   writeText(dir / "g.yaml", kSlowGraph);
   auto argsFor = [&](int k) {
-    return "run " + dir / "g.yaml" + " --capture " + dir / "cap" + " --cache " + dir / "cache" + " --out " +
-           dir / ("out" + std::to_string(k)) + " --report " + dir / ("r" + std::to_string(k) + ".json");
+    return "run " + dir / "g.yaml" + " --capture " + dir / "cap" + " --cache " + dir / "cache" +
+           " --out " + dir / ("out" + std::to_string(k)) + " --report " +
+           dir / ("r" + std::to_string(k) + ".json");
   };
   pid_t a = spawnCli(argsFor(1), dir / "log1.txt");
   pid_t b = spawnCli(argsFor(2), dir / "log2.txt");

@@ -33,7 +33,8 @@ inline void writeImage(const std::string& path, const Image& img) {
   auto out = OIIO::ImageOutput::create(path);
   if (!out) throw Error("cannot write image " + path);
   OIIO::ImageSpec spec(img.width, img.height, img.channels, OIIO::TypeDesc::UINT8);
-  if (!out->open(path, spec) || !out->write_image(OIIO::TypeDesc::UINT8, img.pixels.data()) || !out->close())
+  if (!out->open(path, spec) || !out->write_image(OIIO::TypeDesc::UINT8, img.pixels.data()) ||
+      !out->close())
     throw Error("cannot write image " + path);
 }
 

@@ -12,9 +12,17 @@ const NodeSpec& spec() {
     s.doc = "Toy node for tests: counts mask pixels over all views.";
     s.inputs = {{"masks", port::kMask, "every view's mask", false, true, ""},
                 {"extra", port::kFile, "any file; its size is added", true, false, ""}};
-    s.outputs = {{"total", port::kFile, "text: one line per view, then the total", false, false, ".txt"}};
-    s.params = {{"mode", ParamType::String, "count", -1e300, 1e300, "count or fraction", {"count", "fraction"}},
-                {"weights", ParamType::FloatList, "[]", 0, 100, "per-view weights (default 1)", {}}};
+    s.outputs = {
+        {"total", port::kFile, "text: one line per view, then the total", false, false, ".txt"}};
+    s.params = {
+        {"mode",
+         ParamType::String,
+         "count",
+         -1e300,
+         1e300,
+         "count or fraction",
+         {"count", "fraction"}},
+        {"weights", ParamType::FloatList, "[]", 0, 100, "per-view weights (default 1)", {}}};
     return s;
   }();
   return s;

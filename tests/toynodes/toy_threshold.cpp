@@ -8,8 +8,9 @@ const NodeSpec& spec() {
   static const NodeSpec s = [] {
     NodeSpec s;
     s.doc = "Toy node for tests: thresholds an image into a mask.";
-    s.inputs = {{"image", port::kImage, "image", false, false, ""},
-                {"strokes", port::kStrokes, "ignored; tests optional capture inputs", true, false, ""}};
+    s.inputs = {
+        {"image", port::kImage, "image", false, false, ""},
+        {"strokes", port::kStrokes, "ignored; tests optional capture inputs", true, false, ""}};
     s.outputs = {{"mask", port::kMask, "255 where value >= level", false, false, ".png"}};
     s.params = {{"level", ParamType::Int, "128", 0, 255, "threshold", {}}};
     return s;

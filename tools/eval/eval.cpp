@@ -1,6 +1,6 @@
 // Metrics of hairgraph-eval.
-#include "hairgraph/paths.h"
 #include "eval.h"
+#include "hairgraph/paths.h"
 
 #include "hairgraph/camera.h"
 #include "hairgraph/hairio.h"
@@ -8,15 +8,15 @@
 #include "hairgraph/landmarks.h"
 #include "hairgraph/node.h"
 
-#include <Eigen/Eigenvalues>
-#include <opencv2/imgproc.hpp>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
+#include <Eigen/Eigenvalues>
+#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
-#include <chrono>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -127,7 +127,8 @@ PointIndex::PointIndex(const OrientedPoints& pts, double dist) : impl_(std::make
   }
 }
 
-bool PointIndex::hasMatch(const Eigen::Vector3f& q, const Eigen::Vector3f& tq, double cos_angle) const {
+bool PointIndex::hasMatch(const Eigen::Vector3f& q, const Eigen::Vector3f& tq,
+                          double cos_angle) const {
   int64_t hint = -1;
   return hasMatch(q, tq, cos_angle, hint);
 }
@@ -232,15 +233,16 @@ void resampleN(const Eigen::Vector3f* q, size_t m, int n, std::vector<Eigen::Vec
 
 }  // namespace
 
-Strands interpolateGuides(const Strands& guides, const TriMesh& growth, size_t count,
-                          unsigned seed, bool include_guides, int points) {
+Strands interpolateGuides(const Strands& guides, const TriMesh& growth, size_t count, unsigned seed,
+                          bool include_guides, int points) {
   if (guides.count() != growth.n_vertices())
-    throw Error("interpolation needs one guide per growth-mesh vertex: " +
-                std::to_string(guides.count()) + " guides, " + std::to_string(growth.n_vertices()) +
-                " vertices");
+    throw Error(
+        "interpolation needs one guide per growth-mesh vertex: " + std::to_string(guides.count()) +
+        " guides, " + std::to_string(growth.n_vertices()) + " vertices");
   if (points < 2) throw Error("interpolation needs at least 2 points per strand");
   std::vector<std::vector<Eigen::Vector3f>> g(guides.count());
-  for (size_t i = 0; i < guides.count(); ++i) resampleN(guides.strand(i), guides.size(i), points, g[i]);
+  for (size_t i = 0; i < guides.count(); ++i)
+    resampleN(guides.strand(i), guides.size(i), points, g[i]);
   Strands out;
   if (include_guides)
     for (const auto& s : g) out.add(s);
@@ -351,11 +353,13 @@ VoxelMask voxelizeStrands(const Strands& s, double voxel, int dil) {
   return m;
 }
 
-VoxelMask voxelizeStrandsInFrame(const Strands& s, const Pose& pose, const GridFrame& frame, int dil) {
+VoxelMask voxelizeStrandsInFrame(const Strands& s, const Pose& pose, const GridFrame& frame,
+                                 int dil) {
   VoxelMask m;
   m.frame = frame;
   m.on.assign(frame.size(), 0);
-  sampleStrands(s, frame.voxel / (4 * pose.scale), [&](const Eigen::Vector3d& p) { mark(m, pose.apply(p)); });
+  sampleStrands(s, frame.voxel / (4 * pose.scale),
+                [&](const Eigen::Vector3d& p) { mark(m, pose.apply(p)); });
   dilate(m, dil);
   return m;
 }
@@ -495,7 +499,9 @@ DistanceStats stats(std::vector<double> v) {
   s.count = v.size();
   if (v.empty()) return s;
   std::sort(v.begin(), v.end());
-  auto q = [&](double f) { return v[std::min(v.size() - 1, size_t(f * double(v.size() - 1) + 0.5))]; };
+  auto q = [&](double f) {
+    return v[std::min(v.size() - 1, size_t(f * double(v.size() - 1) + 0.5))];
+  };
   s.median = q(0.5);
   s.p90 = q(0.9);
   s.max = v.back();
@@ -583,16 +589,20 @@ DistanceStats rootDistance(const Strands& s, const TriMesh& mesh) {
     const Eigen::Vector3i c = cellOf(p);
     // Distance from p to the outside of the grid box, to start the rings where cells are.
     double best = 1e300;
-    for (int r = 0; r <= max_ring + std::max(0, (c - dims).maxCoeff()) + std::max(0, -c.minCoeff()); ++r) {
+    for (int r = 0; r <= max_ring + std::max(0, (c - dims).maxCoeff()) + std::max(0, -c.minCoeff());
+         ++r) {
       for (int z = c.z() - r; z <= c.z() + r; ++z)
         for (int y = c.y() - r; y <= c.y() + r; ++y)
           for (int x = c.x() - r; x <= c.x() + r; ++x) {
-            if (std::max({std::abs(x - c.x()), std::abs(y - c.y()), std::abs(z - c.z())}) != r) continue;
-            if (x < 0 || y < 0 || z < 0 || x >= dims.x() || y >= dims.y() || z >= dims.z()) continue;
+            if (std::max({std::abs(x - c.x()), std::abs(y - c.y()), std::abs(z - c.z())}) != r)
+              continue;
+            if (x < 0 || y < 0 || z < 0 || x >= dims.x() || y >= dims.y() || z >= dims.z())
+              continue;
             auto it = grid.find(key(x, y, z));
             if (it == grid.end()) continue;
             for (uint32_t t : it->second)
-              best = std::min(best, (p - closestOnTriangle(p, tris[t].a, tris[t].b, tris[t].c)).norm());
+              best = std::min(best,
+                              (p - closestOnTriangle(p, tris[t].a, tris[t].b, tris[t].c)).norm());
           }
       // Cells beyond ring r are at least r*cell away (p lies inside its own cell).
       if (best <= r * cell) break;
@@ -647,7 +657,8 @@ AngleStats orient2dError(const OrientMap& truth, const cv::Mat& mask, const Orie
   const int W = truth.angle.cols, H = truth.angle.rows;
   const int rw = result.angle.cols, rh = result.angle.rows;
   cv::Mat m = mask;
-  if (m.size() != truth.angle.size()) cv::resize(mask, m, truth.angle.size(), 0, 0, cv::INTER_NEAREST);
+  if (m.size() != truth.angle.size())
+    cv::resize(mask, m, truth.angle.size(), 0, 0, cv::INTER_NEAREST);
   std::vector<double> err;
   size_t eligible = 0;
   for (int y = 0; y < H; ++y)
@@ -657,14 +668,16 @@ AngleStats orient2dError(const OrientMap& truth, const cv::Mat& mask, const Orie
       const int rx = std::min(rw - 1, int((x + 0.5) * rw / W));
       const int ry = std::min(rh - 1, int((y + 0.5) * rh / H));
       if (result.confidence.at<float>(ry, rx) <= 0) continue;
-      double d = std::fmod(std::abs(double(truth.angle.at<float>(y, x)) - result.angle.at<float>(ry, rx)), M_PI);
+      double d = std::fmod(
+          std::abs(double(truth.angle.at<float>(y, x)) - result.angle.at<float>(ry, rx)), M_PI);
       d = std::min(d, M_PI - d);
       err.push_back(d / kDeg);
     }
   return angleStats(std::move(err), eligible);
 }
 
-std::vector<Eigen::Vector3f> trueOrientation(const Strands& s, const Pose& pose, const GridFrame& f) {
+std::vector<Eigen::Vector3f> trueOrientation(const Strands& s, const Pose& pose,
+                                             const GridFrame& f) {
   std::vector<Eigen::Matrix3d> T(f.size(), Eigen::Matrix3d::Zero());
   const double h = f.voxel / (4 * pose.scale);
   for (size_t i = 0; i < s.count(); ++i) {
@@ -677,7 +690,8 @@ std::vector<Eigen::Vector3f> trueOrientation(const Strands& s, const Pose& pose,
       const int n = std::max(1, int(std::ceil(len / h)));
       for (int m = 0; m < n; ++m) {
         const Eigen::Vector3d v = f.toVoxel(pose.apply(a + (b - a) * ((m + 0.5) / n)));
-        const int x = int(std::lround(v.x())), y = int(std::lround(v.y())), z = int(std::lround(v.z()));
+        const int x = int(std::lround(v.x())), y = int(std::lround(v.y())),
+                  z = int(std::lround(v.z()));
         if (f.inside(x, y, z)) T[f.index(x, y, z)] += t * t.transpose();
       }
     }
@@ -764,7 +778,8 @@ Report evaluate(const Options& opt) {
   rep.truth_dir = opt.truth_dir;
   rep.result_dir = opt.result_dir;
   const std::string T = opt.truth_dir;
-  const std::string R = exists(opt.result_dir + "/stages") ? opt.result_dir + "/stages" : opt.result_dir;
+  const std::string R =
+      exists(opt.result_dir + "/stages") ? opt.result_dir + "/stages" : opt.result_dir;
   if (!fs::is_directory(T)) throw Error(T + ": truth folder not found");
   if (!fs::is_directory(R)) throw Error(R + ": result folder not found");
 
@@ -784,7 +799,8 @@ Report evaluate(const Options& opt) {
     const std::string rm = R + "/masks/" + v + ".png";
     if (exists(rm)) vr.mask_iou = maskIoU(tmask, readMask(rm));
     const std::string to = T + "/" + v + ".orient.exr", ro = R + "/orient/" + v + ".exr";
-    if (exists(to) && exists(ro)) vr.orient2d = orient2dError(readOrientMap(to), tmask, readOrientMap(ro));
+    if (exists(to) && exists(ro))
+      vr.orient2d = orient2dError(readOrientMap(to), tmask, readOrientMap(ro));
     const std::string tl = T + "/" + v + ".landmarks.yaml", rl = R + "/landmarks/" + v + ".yaml";
     if (exists(tl) && exists(rl)) {
       const Landmarks a = readLandmarks(tl), b = readLandmarks(rl);
@@ -798,13 +814,18 @@ Report evaluate(const Options& opt) {
   say("views");
 
   std::optional<Pose> true_pose;
-  if (exists(T + "/pose.yaml")) true_pose = readPose(T + "/pose.yaml");
-  else rep.notes.push_back("no truth pose.yaml: grid metrics skipped");
-  if (true_pose && exists(R + "/pose.yaml")) rep.pose = poseError(*true_pose, readPose(R + "/pose.yaml"));
+  if (exists(T + "/pose.yaml"))
+    true_pose = readPose(T + "/pose.yaml");
+  else
+    rep.notes.push_back("no truth pose.yaml: grid metrics skipped");
+  if (true_pose && exists(R + "/pose.yaml"))
+    rep.pose = poseError(*true_pose, readPose(R + "/pose.yaml"));
 
   std::optional<Strands> truth;
-  if (exists(T + "/strands.data")) truth = readUscData(T + "/strands.data");
-  else rep.notes.push_back("no truth strands.data: strand and grid metrics skipped");
+  if (exists(T + "/strands.data"))
+    truth = readUscData(T + "/strands.data");
+  else
+    rep.notes.push_back("no truth strands.data: strand and grid metrics skipped");
 
   if (truth && true_pose) {
     struct G {
@@ -828,7 +849,8 @@ Report evaluate(const Options& opt) {
     std::function<Strands(const Strands&)> toScored = [](const Strands& s) { return s; };
     if (opt.truth_frame) {
       if (!true_pose || !exists(R + "/pose.yaml"))
-        throw Error("eval: scoring in the truth frame needs truth/pose.yaml and the result's pose.yaml");
+        throw Error(
+            "eval: scoring in the truth frame needs truth/pose.yaml and the result's pose.yaml");
       const Pose ours = readPose(R + "/pose.yaml"), truth_pose = *true_pose;
       toScored = [ours, truth_pose](const Strands& s) {
         Strands m = s;
@@ -844,7 +866,8 @@ Report evaluate(const Options& opt) {
     std::string growth_path = opt.growth_mesh;
     if (growth_path.empty()) {
       growth_path = R + "/growth.obj";
-      if (!exists(growth_path)) growth_path = std::string(HAIRGRAPH_SOURCE_DIR) + "/assets/ict/growth_mesh.obj";
+      if (!exists(growth_path))
+        growth_path = std::string(HAIRGRAPH_SOURCE_DIR) + "/assets/ict/growth_mesh.obj";
     }
     const OrientedPoints tp = resample(*truth, opt.spacing_cm);
     const OrientedPoints gp = resample(guides, opt.spacing_cm);
@@ -854,7 +877,8 @@ Report evaluate(const Options& opt) {
       growth = readMesh(growth_path);
       if (growth->n_vertices() == guides.count()) {
         const size_t n = std::max(truth->count(), 4 * size_t(growth->n_faces()));
-        const Strands interp = toScored(interpolateGuides(guides_template, *growth, n, opt.seed, true));
+        const Strands interp =
+            toScored(interpolateGuides(guides_template, *growth, n, opt.seed, true));
         sr.interpolated = interp.count() - guides.count();
         ip = resample(interp, opt.spacing_cm);
       } else {
@@ -894,14 +918,17 @@ Report evaluate(const Options& opt) {
       for (size_t i = 0; i < guides.count(); ++i) {
         const auto& q = growth->point(growth->vertex_handle(unsigned(i)));
         const Eigen::Vector3d v(q[0], q[1], q[2]);
-        const double off =
-            guides_template.size(i) ? (guides_template.strand(i)[0].cast<double>() - v).norm() : 1e30;
+        const double off = guides_template.size(i)
+                               ? (guides_template.strand(i)[0].cast<double>() - v).norm()
+                               : 1e30;
         sr.root_offset_max_cm = std::max(sr.root_offset_max_cm, off);
       }
     }
     say("excursions and shapes");
-    if (exists(T + "/head.obj")) sr.root_distance = rootDistance(guides, readMesh(T + "/head.obj"));
-    else rep.notes.push_back("no truth head.obj: root distance skipped");
+    if (exists(T + "/head.obj"))
+      sr.root_distance = rootDistance(guides, readMesh(T + "/head.obj"));
+    else
+      rep.notes.push_back("no truth head.obj: root distance skipped");
     rep.strands = sr;
     say("root distance");
   } else if (truth) {
@@ -948,17 +975,20 @@ std::string json(const AngleStats& a) {
 }
 std::string json(const DistanceStats& d) {
   return "{\"count\": " + std::to_string(d.count) + ", \"median\": " + num(d.median) +
-         ", \"p90\": " + num(d.p90) + ", \"max\": " + num(d.max) + ", \"mean\": " + num(d.mean) + "}";
+         ", \"p90\": " + num(d.p90) + ", \"max\": " + num(d.max) + ", \"mean\": " + num(d.mean) +
+         "}";
 }
 std::string json(const GridReport& g) {
   std::vector<std::string> f;
   if (g.volume)
-    f.push_back("\"volume\": {\"iou\": " + num(g.volume->iou) + ", \"coverage\": " +
-                num(g.volume->coverage) + ", \"hull_voxels\": " + std::to_string(g.volume->hull_voxels) +
+    f.push_back("\"volume\": {\"iou\": " + num(g.volume->iou) +
+                ", \"coverage\": " + num(g.volume->coverage) +
+                ", \"hull_voxels\": " + std::to_string(g.volume->hull_voxels) +
                 ", \"truth_voxels\": " + std::to_string(g.volume->truth_voxels) + "}");
   if (g.hair)
-    f.push_back("\"hair_volume\": {\"iou\": " + num(g.hair->iou) + ", \"coverage\": " +
-                num(g.hair->coverage) + ", \"hull_voxels\": " + std::to_string(g.hair->hull_voxels) +
+    f.push_back("\"hair_volume\": {\"iou\": " + num(g.hair->iou) +
+                ", \"coverage\": " + num(g.hair->coverage) +
+                ", \"hull_voxels\": " + std::to_string(g.hair->hull_voxels) +
                 ", \"truth_voxels\": " + std::to_string(g.hair->truth_voxels) + "}");
   if (g.outer) f.push_back("\"orientation_outer\": " + json(*g.outer));
   if (g.inside) f.push_back("\"orientation_inside\": " + json(*g.inside));
@@ -971,7 +1001,8 @@ std::string json(const GridReport& g) {
 
 std::string toJson(const Report& r) {
   std::ostringstream o;
-  o << "{\n  \"truth\": " << quote(r.truth_dir) << ",\n  \"result\": " << quote(r.result_dir) << ",\n";
+  o << "{\n  \"truth\": " << quote(r.truth_dir) << ",\n  \"result\": " << quote(r.result_dir)
+    << ",\n";
   o << "  \"views\": [";
   for (size_t i = 0; i < r.views.size(); ++i) {
     const auto& v = r.views[i];
@@ -983,20 +1014,22 @@ std::string toJson(const Report& r) {
   }
   o << "\n  ]";
   if (r.pose)
-    o << ",\n  \"pose\": {\"rotation_deg\": " << num(r.pose->rotation_deg) << ", \"translation_cm\": "
-      << num(r.pose->translation_cm) << ", \"scale_percent\": " << num(r.pose->scale_percent) << "}";
+    o << ",\n  \"pose\": {\"rotation_deg\": " << num(r.pose->rotation_deg)
+      << ", \"translation_cm\": " << num(r.pose->translation_cm)
+      << ", \"scale_percent\": " << num(r.pose->scale_percent) << "}";
   if (r.hull) o << ",\n  \"hull\": " << json(*r.hull);
   if (r.orient3d) o << ",\n  \"orient3d\": " << json(*r.orient3d);
   if (r.diffuse) o << ",\n  \"diffuse\": " << json(*r.diffuse);
   if (r.strands) {
     const auto& s = *r.strands;
-    o << ",\n  \"strands\": {\"frame\": \"" << s.frame << "\", \"guides\": " << s.guides << ", \"truth_strands\": " << s.truth_strands
-      << ", \"interpolated\": " << s.interpolated << ", \"scores\": [";
+    o << ",\n  \"strands\": {\"frame\": \"" << s.frame << "\", \"guides\": " << s.guides
+      << ", \"truth_strands\": " << s.truth_strands << ", \"interpolated\": " << s.interpolated
+      << ", \"scores\": [";
     for (size_t i = 0; i < s.scores.size(); ++i) {
       const auto& p = s.scores[i];
-      o << (i ? ", " : "") << "{\"dist_cm\": " << num(p.th.dist_cm) << ", \"angle_deg\": "
-        << num(p.th.angle_deg) << ", \"precision\": " << num(p.precision) << ", \"recall\": "
-        << num(p.recall) << ", \"f1\": " << num(p.f1) << "}";
+      o << (i ? ", " : "") << "{\"dist_cm\": " << num(p.th.dist_cm)
+        << ", \"angle_deg\": " << num(p.th.angle_deg) << ", \"precision\": " << num(p.precision)
+        << ", \"recall\": " << num(p.recall) << ", \"f1\": " << num(p.f1) << "}";
     }
     o << "], \"outside_fraction\": " << num(s.outside_fraction)
       << ", \"root_distance_cm\": " << json(s.root_distance)
@@ -1022,7 +1055,8 @@ std::string toTable(const Report& r) {
   if (!r.views.empty()) {
     o << "view   mask IoU   orient2d median / p90 deg (coverage)   landmarks mean / max px\n";
     for (const auto& v : r.views) {
-      std::snprintf(b, sizeof b, "%-6s %8s", v.view.c_str(), v.mask_iou ? num(*v.mask_iou).c_str() : "-");
+      std::snprintf(b, sizeof b, "%-6s %8s", v.view.c_str(),
+                    v.mask_iou ? num(*v.mask_iou).c_str() : "-");
       o << b;
       if (v.orient2d)
         std::snprintf(b, sizeof b, "   %8.2f / %6.2f (%5.1f%%)          ", v.orient2d->median_deg,
@@ -1047,7 +1081,8 @@ std::string toTable(const Report& r) {
     if (!g) return;
     o << name << ":";
     if (g->volume) {
-      std::snprintf(b, sizeof b, " IoU vs true hair volume %.3f (keeps %.1f%% of it; %zu / %zu voxels)",
+      std::snprintf(b, sizeof b,
+                    " IoU vs true hair volume %.3f (keeps %.1f%% of it; %zu / %zu voxels)",
                     g->volume->iou, 100 * g->volume->coverage, g->volume->hull_voxels,
                     g->volume->truth_voxels);
       o << b;

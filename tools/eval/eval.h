@@ -66,8 +66,7 @@ struct PrScore {
 /// precision = matched fraction of `result` against `truth`; recall = matched fraction of
 /// `truth` against `recall_set`.
 std::vector<PrScore> precisionRecall(const OrientedPoints& result, const OrientedPoints& recall_set,
-                                     const OrientedPoints& truth,
-                                     const std::vector<Threshold>& th);
+                                     const OrientedPoints& truth, const std::vector<Threshold>& th);
 
 /// Strands interpolated over the growth mesh's triangles like HairWorks: each guide is
 /// resampled to `points` vertices by normalised arc length, and a strand at barycentric
@@ -138,18 +137,19 @@ struct PoseError {
 PoseError poseError(const Pose& truth, const Pose& result);
 
 struct AngleStats {
-  size_t count = 0;       ///< compared pixels / voxels
-  double coverage = 0;    ///< compared / eligible
+  size_t count = 0;     ///< compared pixels / voxels
+  double coverage = 0;  ///< compared / eligible
   double median_deg = 0, p90_deg = 0, mean_deg = 0;
 };
 AngleStats angleStats(std::vector<double> deg, size_t eligible);
 /// 2D orientation error on pixels inside the true mask where the result is confident
 /// (confidence > 0); the result map is sampled at the truth's pixel centres.
-AngleStats orient2dError(const OrientMap& truth, const cv::Mat& truth_mask, const OrientMap& result);
+AngleStats orient2dError(const OrientMap& truth, const cv::Mat& truth_mask,
+                         const OrientMap& result);
 
 struct VolumeScore {
-  double iou = 0;         ///< |H ^ T| / |H v T|
-  double coverage = 0;    ///< |H ^ T| / |T|: how much of the true hair the hull keeps
+  double iou = 0;       ///< |H ^ T| / |H v T|
+  double coverage = 0;  ///< |H ^ T| / |T|: how much of the true hair the hull keeps
   size_t hull_voxels = 0, truth_voxels = 0;
 };
 VolumeScore volumeScore(const std::vector<float>& hull, const VoxelMask& truth);
@@ -169,11 +169,11 @@ struct StrandReport {
   size_t guides = 0, truth_strands = 0, interpolated = 0;
   std::string frame = "template";  ///< where strands were compared: "template" or "truth"
   std::vector<PrScore> scores;
-  double outside_fraction = 0;   ///< of guide length, outside the true hair volume
-  DistanceStats root_distance;   ///< cm, guide roots to the true head
+  double outside_fraction = 0;  ///< of guide length, outside the true hair volume
+  DistanceStats root_distance;  ///< cm, guide roots to the true head
   /// Per guide, its largest distance to the true hair volume (cm; 0 when it stays in).
   DistanceStats excursion;
-  size_t guides_beyond = 0;  ///< guides whose excursion exceeds excursion_limit_cm
+  size_t guides_beyond = 0;      ///< guides whose excursion exceeds excursion_limit_cm
   std::vector<size_t> beyond;    ///< their indices
   std::vector<size_t> u_guides;  ///< indices of the U-shaped guides
   double excursion_limit_cm = 2;
@@ -191,7 +191,7 @@ struct ViewReport {
   std::optional<DistanceStats> landmarks_px;
 };
 struct GridReport {
-  std::optional<VolumeScore> volume;    ///< hull grid vs true hair volume
+  std::optional<VolumeScore> volume;  ///< hull grid vs true hair volume
   /// hull minus the voxels inside the posed head (grids with 'inside_head', i.e. diffuse's):
   /// the volume the strands may actually occupy, vs true hair volume
   std::optional<VolumeScore> hair;

@@ -24,7 +24,8 @@ class TempDir {
   TempDir() {
     std::random_device rd;
     path_ = (std::filesystem::temp_directory_path() /
-             ("hairgraph_eval_" + std::to_string(rd()) + std::to_string(rd()))).string();
+             ("hairgraph_eval_" + std::to_string(rd()) + std::to_string(rd())))
+                .string();
     std::filesystem::create_directories(path_);
   }
   ~TempDir() {
@@ -70,7 +71,8 @@ TEST(Eval, ResampleSpacingAndTangents) {
   const Tiny t = tiny();
   const OrientedPoints p = resample(t.strands, 0.1);
   EXPECT_EQ(p.size(), 12u * 101u);
-  for (size_t i = 0; i < p.size(); ++i) EXPECT_NEAR(p.t[i].dot(Eigen::Vector3f(kC, -kC, 0)), 1, 1e-5);
+  for (size_t i = 0; i < p.size(); ++i)
+    EXPECT_NEAR(p.t[i].dot(Eigen::Vector3f(kC, -kC, 0)), 1, 1e-5);
   EXPECT_LT((p.p[1] - p.p[0]).norm() - 0.1f, 1e-5f);
 }
 
@@ -90,7 +92,8 @@ TEST(Eval, PointIndexIsExact) {
   for (size_t i = 0; i < a.size(); ++i) {
     bool hit = false;
     for (size_t j = 0; j < b.size() && !hit; ++j)
-      hit = (a.p[i] - b.p[j]).squaredNorm() <= float(dist * dist) && std::abs(a.t[i].dot(b.t[j])) >= ca;
+      hit = (a.p[i] - b.p[j]).squaredNorm() <= float(dist * dist) &&
+            std::abs(a.t[i].dot(b.t[j])) >= ca;
     brute += hit;
   }
   EXPECT_DOUBLE_EQ(matchedFraction(a, b, dist, ang), double(brute) / double(a.size()));
@@ -137,7 +140,8 @@ TEST(Eval, ShiftedByOneCentimetre) {
   EXPECT_GE(sc[2].f1, 100.0 / 101 - 1e-9);
   // The 10 mm match needs the angle too: the same strands turned by 50 deg fail at 45 deg.
   OrientedPoints turned = gp;
-  const Eigen::Matrix3f R = Eigen::AngleAxisf(float(50 * M_PI / 180), Eigen::Vector3f::UnitZ()).toRotationMatrix();
+  const Eigen::Matrix3f R =
+      Eigen::AngleAxisf(float(50 * M_PI / 180), Eigen::Vector3f::UnitZ()).toRotationMatrix();
   for (auto& t : turned.t) t = R * t;
   EXPECT_EQ(matchedFraction(turned, tp, 1.0, 45), 0);
 }
@@ -159,7 +163,8 @@ TEST(Eval, PoseAndMaskAndOrientation) {
   b(cv::Rect(2, 0, 4, 10)).setTo(255);  // 40 px, 20 shared
   EXPECT_DOUBLE_EQ(maskIoU(a, b), 20.0 / 60.0);
   OrientMap tm{cv::Mat(10, 10, CV_32F, cv::Scalar(0.1f)), cv::Mat(10, 10, CV_32F, cv::Scalar(1))};
-  OrientMap rm{cv::Mat(10, 10, CV_32F, cv::Scalar(float(M_PI - 0.1))), cv::Mat(10, 10, CV_32F, cv::Scalar(1))};
+  OrientMap rm{cv::Mat(10, 10, CV_32F, cv::Scalar(float(M_PI - 0.1))),
+               cv::Mat(10, 10, CV_32F, cv::Scalar(1))};
   rm.confidence(cv::Rect(0, 0, 2, 10)).setTo(0);
   const AngleStats o = orient2dError(tm, a, rm);  // 0.1 vs pi-0.1: 0.2 rad apart mod pi
   EXPECT_EQ(o.count, 20u);
@@ -306,7 +311,8 @@ TEST(Eval, RootDistanceMatchesBruteForce) {
   std::mt19937 rng(5);
   std::uniform_real_distribution<float> U(-30, 30);
   Strands s;
-  for (int i = 0; i < 200; ++i) s.add({Eigen::Vector3f(U(rng), U(rng), U(rng)) * (i % 3 ? 0.3f : 1.f)});
+  for (int i = 0; i < 200; ++i)
+    s.add({Eigen::Vector3f(U(rng), U(rng), U(rng)) * (i % 3 ? 0.3f : 1.f)});
   const DistanceStats fast = rootDistance(s, m);
   // Brute force over all triangles, by sampling their surfaces finely (upper bound) and
   // vertex distances: the exact value must not exceed the sampled minimum.
@@ -317,10 +323,14 @@ TEST(Eval, RootDistanceMatchesBruteForce) {
     for (auto f : m.faces()) {
       Eigen::Vector3f v[3];
       int k = 0;
-      for (auto fv : m.fv_range(f)) v[k++] = Eigen::Vector3d(m.point(fv)[0], m.point(fv)[1], m.point(fv)[2]).cast<float>();
+      for (auto fv : m.fv_range(f))
+        v[k++] = Eigen::Vector3d(m.point(fv)[0], m.point(fv)[1], m.point(fv)[2]).cast<float>();
       for (int a = 0; a <= 20; ++a)
         for (int b = 0; a + b <= 20; ++b)
-          best = std::min(best, double((p - (v[0] + (v[1] - v[0]) * (a / 20.f) + (v[2] - v[0]) * (b / 20.f))).norm()));
+          best = std::min(
+              best,
+              double(
+                  (p - (v[0] + (v[1] - v[0]) * (a / 20.f) + (v[2] - v[0]) * (b / 20.f))).norm()));
     }
     brute.push_back(best);
   }

@@ -42,19 +42,28 @@ int main(int argc, char** argv) {
       char* end = nullptr;
       const double x = std::strtod(v.c_str(), &end);
       if (v.empty() || *end || !(x > 0)) {
-        std::fprintf(stderr, "hairgraph-eval: %s needs a positive number of cm, not '%s'\n", a.c_str(), v.c_str());
+        std::fprintf(stderr, "hairgraph-eval: %s needs a positive number of cm, not '%s'\n",
+                     a.c_str(), v.c_str());
         std::exit(2);
       }
       return x;
     };
-    if (a == "--truth") opt.truth_dir = value();
-    else if (a == "--result") opt.result_dir = value();
-    else if (a == "--json") json = value();
-    else if (a == "--growth") opt.growth_mesh = value();
-    else if (a == "--truth-frame") opt.truth_frame = true;
-    else if (a == "--excursion") opt.excursion_limit_cm = number();
-    else if (a == "--u-depth") opt.u_depth_cm = number();
-    else if (a == "-v" || a == "--verbose") opt.verbose = true;
+    if (a == "--truth")
+      opt.truth_dir = value();
+    else if (a == "--result")
+      opt.result_dir = value();
+    else if (a == "--json")
+      json = value();
+    else if (a == "--growth")
+      opt.growth_mesh = value();
+    else if (a == "--truth-frame")
+      opt.truth_frame = true;
+    else if (a == "--excursion")
+      opt.excursion_limit_cm = number();
+    else if (a == "--u-depth")
+      opt.u_depth_cm = number();
+    else if (a == "-v" || a == "--verbose")
+      opt.verbose = true;
     else if (a == "-h" || a == "--help") {
       usage();
       return 0;

@@ -12,9 +12,9 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
-#include <array>
 #include <map>
 #include <numeric>
 
@@ -264,7 +264,8 @@ TriMesh makeGrowthMesh(const TriMesh& head_in, const GrowthMeshParams& prm) {
   for (auto f : scalp.faces()) area += scalp.calc_face_area(f);
   std::vector<Vector3d> loop = boundaryLoop(scalp);
   double perimeter = 0;
-  for (size_t i = 0; i < loop.size(); ++i) perimeter += (loop[(i + 1) % loop.size()] - loop[i]).norm();
+  for (size_t i = 0; i < loop.size(); ++i)
+    perimeter += (loop[(i + 1) % loop.size()] - loop[i]).norm();
   const double tri = std::sqrt(3.0) / 4.0;
   double h = std::sqrt(area / (tri * 2.0 * prm.roots));
   int nb = 0;
@@ -285,7 +286,8 @@ TriMesh makeGrowthMesh(const TriMesh& head_in, const GrowthMeshParams& prm) {
   {
     std::vector<double> dmin(dense.size(), std::numeric_limits<double>::max());
     auto update = [&](const Vector3d& q) {
-      for (size_t i = 0; i < dense.size(); ++i) dmin[i] = std::min(dmin[i], (dense[i] - q).squaredNorm());
+      for (size_t i = 0; i < dense.size(); ++i)
+        dmin[i] = std::min(dmin[i], (dense[i] - q).squaredNorm());
     };
     for (const auto& q : pts) update(q);
     while (int(pts.size()) < prm.roots) {
@@ -349,8 +351,10 @@ TriMesh makeGrowthMesh(const TriMesh& head_in, const GrowthMeshParams& prm) {
       bool ok = true;
       for (int k = 0; k < 3; ++k) {
         auto it = id.find({t[2 * k], t[2 * k + 1]});
-        if (it == id.end()) ok = false;
-        else f[size_t(k)] = it->second;
+        if (it == id.end())
+          ok = false;
+        else
+          f[size_t(k)] = it->second;
       }
       if (!ok) continue;
       const Eigen::Vector2d c = (q[size_t(f[0])] + q[size_t(f[1])] + q[size_t(f[2])]) / 3.0;
@@ -388,8 +392,8 @@ TriMesh makeGrowthMesh(const TriMesh& head_in, const GrowthMeshParams& prm) {
         const Vector3d b = pts[size_t(t[size_t((k + 2) % 3)])] - pts[size_t(t[size_t(k)])];
         mn = std::min(mn, std::atan2(a.cross(b).norm(), a.dot(b)) * 180 / M_PI);
       }
-      const bool spare = faces_of[size_t(t[0])] > 1 && faces_of[size_t(t[1])] > 1 &&
-                         faces_of[size_t(t[2])] > 1;
+      const bool spare =
+          faces_of[size_t(t[0])] > 1 && faces_of[size_t(t[1])] > 1 && faces_of[size_t(t[2])] > 1;
       if (outline && mn < 15 && spare) {
         for (int k : t) --faces_of[size_t(k)];
         continue;
@@ -407,8 +411,10 @@ TriMesh makeGrowthMesh(const TriMesh& head_in, const GrowthMeshParams& prm) {
     const Vector3d a = pts[size_t(t[0])], b = pts[size_t(t[1])], c = pts[size_t(t[2])];
     Vector3d n;
     surface.closest((a + b + c) / 3.0, &n);
-    if ((b - a).cross(c - a).dot(n) >= 0) m.add_face(vh[size_t(t[0])], vh[size_t(t[1])], vh[size_t(t[2])]);
-    else m.add_face(vh[size_t(t[0])], vh[size_t(t[2])], vh[size_t(t[1])]);
+    if ((b - a).cross(c - a).dot(n) >= 0)
+      m.add_face(vh[size_t(t[0])], vh[size_t(t[1])], vh[size_t(t[2])]);
+    else
+      m.add_face(vh[size_t(t[0])], vh[size_t(t[2])], vh[size_t(t[1])]);
   }
   m.request_face_normals();
   m.request_vertex_normals();

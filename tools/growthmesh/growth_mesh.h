@@ -13,8 +13,8 @@ namespace hairgraph {
 
 /// How the scalp is cut out of the ICT head and remeshed (template frame, cm).
 struct GrowthMeshParams {
-  int roots = 200;            ///< target vertex count (the paper used 123-209)
-  int first_vertex = 9409;    ///< ICT "head and neck" vertex range (inclusive): the scalp is in it
+  int roots = 200;          ///< target vertex count (the paper used 123-209)
+  int first_vertex = 9409;  ///< ICT "head and neck" vertex range (inclusive): the scalp is in it
   int last_vertex = 11247;
   /// The scalp is the part of that range above the plane y = cut_y0 + cut_slope * z:
   /// high in front (above the ears and brow), low at the back (down to the nape).
@@ -26,8 +26,8 @@ struct GrowthMeshParams {
 /// Facts about a growth mesh, for the tool's report and the tests.
 struct GrowthMeshStats {
   size_t vertices = 0, faces = 0, boundary_vertices = 0;
-  double min_angle_deg = 0;        ///< smallest triangle angle
-  double frac_below_25deg = 0;     ///< fraction of triangles with an angle below 25 degrees
+  double min_angle_deg = 0;     ///< smallest triangle angle
+  double frac_below_25deg = 0;  ///< fraction of triangles with an angle below 25 degrees
   double mean_edge = 0, min_edge = 0, max_edge = 0;  ///< cm
 };
 
@@ -49,9 +49,9 @@ class SurfaceProjector {
   Eigen::Vector3d closestOnBoundary(const Eigen::Vector3d& p) const;
 
  private:
-  std::vector<Eigen::Vector3d> a_, b_, c_;      // triangle corners
-  std::vector<Eigen::Vector3d> na_, nb_, nc_;   // their vertex normals
-  std::vector<Eigen::Vector3d> e0_, e1_;        // boundary edges
+  std::vector<Eigen::Vector3d> a_, b_, c_;     // triangle corners
+  std::vector<Eigen::Vector3d> na_, nb_, nc_;  // their vertex normals
+  std::vector<Eigen::Vector3d> e0_, e1_;       // boundary edges
 };
 
 }  // namespace hairgraph

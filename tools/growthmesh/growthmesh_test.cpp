@@ -1,6 +1,6 @@
 // The growth mesh lies on the template head's scalp, points outward, and spares the face.
-#include "hairgraph/paths.h"
 #include <gtest/gtest.h>
+#include "hairgraph/paths.h"
 
 #include <Eigen/Geometry>
 #include <fstream>

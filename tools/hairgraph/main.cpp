@@ -18,11 +18,16 @@ namespace {
 
 const char* paramTypeName(ParamType t) {
   switch (t) {
-    case ParamType::Bool: return "bool";
-    case ParamType::Int: return "int";
-    case ParamType::Float: return "float";
-    case ParamType::String: return "string";
-    case ParamType::FloatList: return "float list";
+    case ParamType::Bool:
+      return "bool";
+    case ParamType::Int:
+      return "int";
+    case ParamType::Float:
+      return "float";
+    case ParamType::String:
+      return "string";
+    case ParamType::FloatList:
+      return "float list";
   }
   return "?";
 }
@@ -53,7 +58,8 @@ int listNodes(const std::string& name) {
         std::cout << std::left << std::setw((int)w + 2) << n << "v" << std::setw(4) << p->version()
                   << firstLine(p->spec->doc) << "\n";
       } catch (const Error& e) {
-        std::cout << std::left << std::setw((int)w + 2) << n << "(cannot load) " << e.what() << "\n";
+        std::cout << std::left << std::setw((int)w + 2) << n << "(cannot load) " << e.what()
+                  << "\n";
       }
     }
     return 0;
@@ -66,7 +72,8 @@ int listNodes(const std::string& name) {
     return 2;
   }
   if (!p) {
-    std::cerr << "error: no node type '" << name << "' (known: " << detail::joinNames(plugins.available()) << ")"
+    std::cerr << "error: no node type '" << name
+              << "' (known: " << detail::joinNames(plugins.available()) << ")"
               << "\n";
     return 2;
   }
@@ -75,20 +82,22 @@ int listNodes(const std::string& name) {
   for (const auto& i : s.inputs) w = std::max(w, (int)i.name.size() + 2);
   for (const auto& i : s.outputs) w = std::max(w, (int)i.name.size() + 2);
   for (const auto& i : s.params) w = std::max(w, (int)i.name.size() + 2);
-  std::cout << p->type << " (version " << p->version() << ", " << p->path << ")\n" << s.doc << "\n\ninputs:\n";
+  std::cout << p->type << " (version " << p->version() << ", " << p->path << ")\n"
+            << s.doc << "\n\ninputs:\n";
   if (s.inputs.empty()) std::cout << "  (none)\n";
   for (const auto& i : s.inputs)
     std::cout << "  " << std::left << std::setw(w) << i.name << std::setw(12) << i.type
-              << (i.list ? "list " : "") << (i.optional ? "optional " : "") << "- " << i.doc << "\n";
+              << (i.list ? "list " : "") << (i.optional ? "optional " : "") << "- " << i.doc
+              << "\n";
   std::cout << "outputs:\n";
   for (const auto& o : s.outputs)
-    std::cout << "  " << std::left << std::setw(w) << o.name << std::setw(12) << o.type << std::setw(6)
-              << o.extension << "- " << o.doc << "\n";
+    std::cout << "  " << std::left << std::setw(w) << o.name << std::setw(12) << o.type
+              << std::setw(6) << o.extension << "- " << o.doc << "\n";
   std::cout << "params:\n";
   if (s.params.empty()) std::cout << "  (none)\n";
   for (const auto& pr : s.params) {
-    std::cout << "  " << std::left << std::setw(w) << pr.name << std::setw(11) << paramTypeName(pr.type)
-              << "default " << std::setw(6) << pr.default_value;
+    std::cout << "  " << std::left << std::setw(w) << pr.name << std::setw(11)
+              << paramTypeName(pr.type) << "default " << std::setw(6) << pr.default_value;
     if (pr.min > -1e299 || pr.max < 1e299)
       std::cout << " range [" << (pr.min > -1e299 ? num(pr.min) : "-inf") << ", "
                 << (pr.max < 1e299 ? num(pr.max) : "inf") << "]";
@@ -131,7 +140,8 @@ std::string humanBytes(unsigned long long b) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"hairgraph: 3D guide hair strands from eight photos of a head, as a graph of node plugins"};
+  CLI::App app{
+      "hairgraph: 3D guide hair strands from eight photos of a head, as a graph of node plugins"};
   app.require_subcommand(1);
 
   RunOptions opt;
@@ -148,7 +158,8 @@ int main(int argc, char** argv) {
   run->add_option("--report", opt.report, "write a JSON report");
   run->add_option("--only", opt.only,
                   "run only this node or instance and what it needs (repeatable)");
-  run->add_option("--jobs,-j", opt.jobs, "instances run at once (default: all cores)")->check(CLI::NonNegativeNumber);
+  run->add_option("--jobs,-j", opt.jobs, "instances run at once (default: all cores)")
+      ->check(CLI::NonNegativeNumber);
   bool plain = false;
   run->add_flag("--plain", plain, "plain progress lines even on a terminal");
   bool score = false;
@@ -156,7 +167,8 @@ int main(int argc, char** argv) {
                 "then score the products against the capture's truth/ (synthetic captures), "
                 "print the figures and write OUT/eval.json");
 
-  auto* explain = app.add_subcommand("explain", "say for each instance whether it would run, and why");
+  auto* explain =
+      app.add_subcommand("explain", "say for each instance whether it would run, and why");
   add_common(explain);
 
   std::string node_name;
@@ -223,8 +235,8 @@ int main(int argc, char** argv) {
         if (u.temporary) std::cout << " (+" << u.temporary << " unfinished)";
         std::cout << "\n";
         for (const auto& [type, t] : u.by_type)
-          std::cout << "  " << std::left << std::setw(16) << type << std::right << std::setw(6) << t.first
-                    << " entries " << std::setw(10) << humanBytes(t.second) << "\n";
+          std::cout << "  " << std::left << std::setw(16) << type << std::right << std::setw(6)
+                    << t.first << " entries " << std::setw(10) << humanBytes(t.second) << "\n";
       } else if (*gc) {
         std::cout << "freed " << humanBytes(c.gc()) << "\n";
       } else if (*clear) {

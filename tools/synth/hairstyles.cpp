@@ -141,7 +141,8 @@ SynthHead loadSynthHead(const std::string& obj_path, const std::string& landmark
     head.eye_end = head.triangles.size();
     for (int e = 0; e < 2; ++e) {
       Eigen::Vector3f lo = Eigen::Vector3f::Constant(1e30f), hi = -lo;
-      for (int v = kIctEyeBegin + e * kIctEyeVertices; v < kIctEyeBegin + (e + 1) * kIctEyeVertices; ++v)
+      for (int v = kIctEyeBegin + e * kIctEyeVertices; v < kIctEyeBegin + (e + 1) * kIctEyeVertices;
+           ++v)
         lo = lo.cwiseMin(head.vertices[v]), hi = hi.cwiseMax(head.vertices[v]);
       // The cornea bulges forward: the centre of the ball is its x/y middle, z of the back.
       const float r = 0.5f * (hi.x() - lo.x());
@@ -151,18 +152,20 @@ SynthHead loadSynthHead(const std::string& obj_path, const std::string& landmark
   // Area-weighted vertex normals.
   head.normals.assign(head.vertices.size(), Eigen::Vector3f::Zero());
   for (const auto& t : head.triangles) {
-    const Eigen::Vector3f n =
-        (head.vertices[t[1]] - head.vertices[t[0]]).cross(head.vertices[t[2]] - head.vertices[t[0]]);
+    const Eigen::Vector3f n = (head.vertices[t[1]] - head.vertices[t[0]])
+                                  .cross(head.vertices[t[2]] - head.vertices[t[0]]);
     for (int k = 0; k < 3; ++k) head.normals[t[k]] += n;
   }
   for (auto& n : head.normals)
     if (n.norm() > 0) n.normalize();
-  const size_t scalp_candidates = head.eye_end > head.eye_begin ? head.eye_begin : head.triangles.size();
+  const size_t scalp_candidates =
+      head.eye_end > head.eye_begin ? head.eye_begin : head.triangles.size();
   for (size_t i = 0; i < scalp_candidates; ++i) {
     const auto& t = head.triangles[i];
     if (ict && std::min({t[0], t[1], t[2]}) < 9409) {
       // The face range holds the forehead and temples; only its temple part grows hair.
-      const Eigen::Vector3f c = (head.vertices[t[0]] + head.vertices[t[1]] + head.vertices[t[2]]) / 3;
+      const Eigen::Vector3f c =
+          (head.vertices[t[0]] + head.vertices[t[1]] + head.vertices[t[2]]) / 3;
       if (c.z() > 4.5f && c.y() < 11.f) continue;
     }
     bool all = true;
@@ -204,7 +207,8 @@ void addTorso(SynthHead& head, float below_y, float depth) {
     }
   if (edges.empty()) return;
   float ymin = 1e30f;
-  for (const auto& e : edges) ymin = std::min({ymin, head.vertices[e.first].y(), head.vertices[e.second].y()});
+  for (const auto& e : edges)
+    ymin = std::min({ymin, head.vertices[e.first].y(), head.vertices[e.second].y()});
   std::map<int, int> copy;
   auto lower = [&](int v) {
     auto it = copy.find(v);
@@ -223,8 +227,8 @@ void addTorso(SynthHead& head, float below_y, float depth) {
   for (const auto& [v, c] : copy) head.normals[c] = Eigen::Vector3f::Zero();
   for (size_t i = head.cloth_begin; i < head.triangles.size(); ++i) {
     const auto& t = head.triangles[i];
-    const Eigen::Vector3f n =
-        (head.vertices[t[1]] - head.vertices[t[0]]).cross(head.vertices[t[2]] - head.vertices[t[0]]);
+    const Eigen::Vector3f n = (head.vertices[t[1]] - head.vertices[t[0]])
+                                  .cross(head.vertices[t[2]] - head.vertices[t[0]]);
     for (int k = 0; k < 3; ++k)
       if (t[k] >= int(head.vertices.size()) - int(copy.size())) head.normals[t[k]] += n;
   }
@@ -293,8 +297,9 @@ HeadDistance::HeadDistance(const SynthHead& head, float voxel, float band)
       geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), head.vertices.size()));
   for (size_t i = 0; i < head.vertices.size(); ++i)
     for (int k = 0; k < 3; ++k) vb[3 * i + k] = head.vertices[i][k];
-  auto* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
-      geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), head.triangles.size()));
+  auto* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0,
+                                                            RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
+                                                            head.triangles.size()));
   for (size_t i = 0; i < head.triangles.size(); ++i)
     for (int k = 0; k < 3; ++k) ib[3 * i + k] = unsigned(head.triangles[i][k]);
   rtcCommitGeometry(geom);
@@ -341,9 +346,10 @@ float HeadDistance::distance(const Eigen::Vector3f& p) const {
 
 Eigen::Vector3f HeadDistance::gradient(const Eigen::Vector3f& p) const {
   const float h = impl_->voxel * 0.5f;
-  Eigen::Vector3f g(distance(p + Eigen::Vector3f(h, 0, 0)) - distance(p - Eigen::Vector3f(h, 0, 0)),
-                    distance(p + Eigen::Vector3f(0, h, 0)) - distance(p - Eigen::Vector3f(0, h, 0)),
-                    distance(p + Eigen::Vector3f(0, 0, h)) - distance(p - Eigen::Vector3f(0, 0, h)));
+  Eigen::Vector3f g(
+      distance(p + Eigen::Vector3f(h, 0, 0)) - distance(p - Eigen::Vector3f(h, 0, 0)),
+      distance(p + Eigen::Vector3f(0, h, 0)) - distance(p - Eigen::Vector3f(0, h, 0)),
+      distance(p + Eigen::Vector3f(0, 0, h)) - distance(p - Eigen::Vector3f(0, 0, h)));
   const float n = g.norm();
   if (n < 1e-6f) {
     Eigen::Vector3f r = p - Eigen::Vector3f(0, 3, 0);
@@ -442,8 +448,8 @@ std::vector<Root> sampleRoots(const SynthHead& head, int count, detail::Rng& rng
   std::vector<Root> roots(count);
   for (auto& r : roots) {
     const double x = rng.uniform() * total;
-    const size_t k = std::min(size_t(std::lower_bound(cdf.begin(), cdf.end(), x) - cdf.begin()),
-                              cdf.size() - 1);
+    const size_t k =
+        std::min(size_t(std::lower_bound(cdf.begin(), cdf.end(), x) - cdf.begin()), cdf.size() - 1);
     const auto& t = head.triangles[head.scalp_triangles[k]];
     float a = rng.uniform(), b = rng.uniform();
     if (a + b > 1) a = 1 - a, b = 1 - b;
@@ -539,9 +545,8 @@ Strands growHairstyle(const SynthHead& head, const HeadDistance& sdf, const Hair
     goff[i] = s.volume * rng.uniform(0.25f, 1.f);
   }
   std::vector<std::vector<Eigen::Vector3f>> guides(groots.size());
-  tbb::parallel_for(size_t(0), groots.size(), [&](size_t i) {
-    guides[i] = growGuide(s, sdf, groots[i], glen[i], goff[i]);
-  });
+  tbb::parallel_for(size_t(0), groots.size(),
+                    [&](size_t i) { guides[i] = growGuide(s, sdf, groots[i], glen[i], goff[i]); });
 
   const std::vector<Root> roots = sampleRoots(head, s.strands, rng);
   struct Params {
@@ -570,7 +575,8 @@ Strands growHairstyle(const SynthHead& head, const HeadDistance& sdf, const Hair
       pr.g[k] = bi[k];
       pr.w[k] = 1.f / (std::sqrt(best[k]) + 0.05f);
       // Guides across the parting do not blend.
-      const bool same_side = (groots[bi[k]].p.x() >= s.parting_x) == (roots[i].p.x() >= s.parting_x);
+      const bool same_side =
+          (groots[bi[k]].p.x() >= s.parting_x) == (roots[i].p.x() >= s.parting_x);
       if (!same_side && k > 0) pr.w[k] = 0;
       wsum += pr.w[k];
     }
@@ -588,14 +594,16 @@ Strands growHairstyle(const SynthHead& head, const HeadDistance& sdf, const Hair
     const Params& pr = par[i];
     const auto& g0 = guides[pr.g[0]];
     size_t n = g0.size();
-    if (!cut) n = std::max<size_t>(2, size_t(std::lround(float(n) * pr.len_scale)));
-    else n = std::max<size_t>(2, n - std::min<size_t>(n - 2, size_t(3.f * std::abs(pr.phase))));
+    if (!cut)
+      n = std::max<size_t>(2, size_t(std::lround(float(n) * pr.len_scale)));
+    else
+      n = std::max<size_t>(2, n - std::min<size_t>(n - 2, size_t(3.f * std::abs(pr.phase))));
     auto guidePoint = [&](int k, size_t j) {
       const auto& g = guides[pr.g[k]];
       if (j < g.size()) return g[j];
       const Eigen::Vector3f last = g.back();
       const Eigen::Vector3f d = g.size() > 1 ? Eigen::Vector3f(g.back() - g[g.size() - 2])
-                                              : Eigen::Vector3f(0, -s.step, 0);
+                                             : Eigen::Vector3f(0, -s.step, 0);
       return Eigen::Vector3f(last + d * float(j - g.size() + 1));
     };
     std::vector<Eigen::Vector3f> pts(n);

@@ -27,12 +27,16 @@ int main(int argc, char** argv) {
   app.add_option("--height", o.height, "image height")->capture_default_str();
   app.add_option("--views", o.azimuths, "view azimuths in degrees")->capture_default_str();
   app.add_option("--px-per-cm", o.px_per_cm, "pose scale (0: frame automatically)");
-  app.add_option("--hair-radius", o.hair_radius_cm, "rendered strand radius, cm")->capture_default_str();
-  app.add_option("--supersample", o.render.supersample, "n x n samples per pixel")->capture_default_str();
+  app.add_option("--hair-radius", o.hair_radius_cm, "rendered strand radius, cm")
+      ->capture_default_str();
+  app.add_option("--supersample", o.render.supersample, "n x n samples per pixel")
+      ->capture_default_str();
   app.add_option("--exposure", o.render.exposure, "exposure multiplier")->capture_default_str();
-  app.add_option("--noise", o.render.noise, "sensor noise sigma (grey levels)")->capture_default_str();
+  app.add_option("--noise", o.render.noise, "sensor noise sigma (grey levels)")
+      ->capture_default_str();
   app.add_option("--background", background, "plain or textured")->capture_default_str();
-  app.add_option("--focal", o.focal_mm, "perspective with this 35mm-equivalent focal length (0: orthographic)");
+  app.add_option("--focal", o.focal_mm,
+                 "perspective with this 35mm-equivalent focal length (0: orthographic)");
   app.add_option("--jitter-deg", o.jitter_deg, "camera azimuth/elevation/roll errors, +- degrees");
   app.add_option("--jitter-px", o.jitter_px, "camera centre errors, +- pixels");
   app.add_option("--truth-strands", o.truth_strands, "strands kept in truth/strands.data (0: all)");
@@ -50,11 +54,10 @@ int main(int argc, char** argv) {
   }
   o.render.textured_background = background == "textured";
   try {
-    const SynthStats st = makeSyntheticCapture(o, out, [](const std::string& s) {
-      std::cerr << s << std::endl;
-    });
-    std::cout << "wrote " << out << ": " << st.strands << " strands, render "
-              << st.render_seconds << " s, total " << st.total_seconds << " s\n";
+    const SynthStats st =
+        makeSyntheticCapture(o, out, [](const std::string& s) { std::cerr << s << std::endl; });
+    std::cout << "wrote " << out << ": " << st.strands << " strands, render " << st.render_seconds
+              << " s, total " << st.total_seconds << " s\n";
   } catch (const std::exception& e) {
     std::cerr << "hairgraph-synth: " << e.what() << "\n";
     return 1;

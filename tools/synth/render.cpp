@@ -39,7 +39,9 @@ float hashUniform(uint64_t a, uint64_t b, uint64_t c) {
 float valueNoise(float x, float y, uint64_t seed) {
   const int xi = int(std::floor(x)), yi = int(std::floor(y));
   const float fx = x - xi, fy = y - yi;
-  auto h = [&](int i, int j) { return hashUniform(uint64_t(uint32_t(i)), uint64_t(uint32_t(j)), seed); };
+  auto h = [&](int i, int j) {
+    return hashUniform(uint64_t(uint32_t(i)), uint64_t(uint32_t(j)), seed);
+  };
   const float sx = fx * fx * (3 - 2 * fx), sy = fy * fy * (3 - 2 * fy);
   const float a = h(xi, yi) + (h(xi + 1, yi) - h(xi, yi)) * sx;
   const float b = h(xi, yi + 1) + (h(xi + 1, yi + 1) - h(xi, yi + 1)) * sx;
@@ -81,7 +83,8 @@ Eigen::Vector2d ViewGeometry::project(const Eigen::Vector3d& p) const {
 void ViewGeometry::ray(double col, double row, Eigen::Vector3d& origin,
                        Eigen::Vector3d& dir) const {
   const Eigen::Vector3d r = camera.right(), u = camera.up(), f = camera.towardCamera();
-  const Eigen::Vector3d q = ((col - camera.cx) / camera.scale) * r + ((camera.cy - row) / camera.scale) * u;
+  const Eigen::Vector3d q =
+      ((col - camera.cx) / camera.scale) * r + ((camera.cy - row) / camera.scale) * u;
   if (perspective_distance <= 0) {
     origin = q + 4000.0 * f;  // near enough for float precision at the hit
     dir = -f;
@@ -308,12 +311,14 @@ RenderResult HairRenderer::render(const ViewGeometry& view, const RenderSettings
           if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) {
             // Wall: a soft vertical gradient and vignette, optionally mottled.
             const float fy = float(row + jy) / float(H), fx = float(col + jx) / float(W);
-            float k = 1.05f - 0.25f * fy - 0.35f * ((fx - 0.5f) * (fx - 0.5f) + (fy - 0.45f) * (fy - 0.45f));
+            float k = 1.05f - 0.25f * fy -
+                      0.35f * ((fx - 0.5f) * (fx - 0.5f) + (fy - 0.45f) * (fy - 0.45f));
             Eigen::Vector3f c = st.background * k;
             if (st.textured_background) {
               const float n1 = valueNoise(fx * 9.f, fy * 12.f, st.seed + 11);
               const float n2 = valueNoise(fx * 40.f, fy * 53.f, st.seed + 12);
-              c = c.cwiseProduct(Eigen::Vector3f(0.75f + 0.5f * n1, 0.78f + 0.45f * n1, 0.85f + 0.3f * n1)) *
+              c = c.cwiseProduct(
+                      Eigen::Vector3f(0.75f + 0.5f * n1, 0.78f + 0.45f * n1, 0.85f + 0.3f * n1)) *
                   (0.9f + 0.2f * n2);
             }
             acc += c;
@@ -339,7 +344,8 @@ RenderResult HairRenderer::render(const ViewGeometry& view, const RenderSettings
             N = (N - N.dot(T) * T);
             N = N.norm() > 1e-6f ? Eigen::Vector3f(N.normalized()) : V;
             const Eigen::Vector3f Hh = (L + V).normalized();
-            const Eigen::Vector3f T1 = (T + 0.10f * N).normalized(), T2 = (T - 0.18f * N).normalized();
+            const Eigen::Vector3f T1 = (T + 0.10f * N).normalized(),
+                                  T2 = (T - 0.18f * N).normalized();
             auto kk = [](const Eigen::Vector3f& t, const Eigen::Vector3f& h, float e) {
               const float c = t.dot(h);
               return std::pow(std::sqrt(std::max(0.f, 1.f - c * c)), e);
@@ -357,17 +363,21 @@ RenderResult HairRenderer::render(const ViewGeometry& view, const RenderSettings
           } else {
             const auto& t = m.head_t[rh.hit.primID];
             const float u = rh.hit.u, v = rh.hit.v;
-            Eigen::Vector3f N = (1 - u - v) * m.head_n[t[0]] + u * m.head_n[t[1]] + v * m.head_n[t[2]];
+            Eigen::Vector3f N =
+                (1 - u - v) * m.head_n[t[0]] + u * m.head_n[t[1]] + v * m.head_n[t[2]];
             N = N.norm() > 0 ? Eigen::Vector3f(N.normalized()) : V;
-            if (rh.hit.primID >= m.eye_begin && rh.hit.primID < m.eye_end && !m.eye_centres.empty()) {
+            if (rh.hit.primID >= m.eye_begin && rh.hit.primID < m.eye_end &&
+                !m.eye_centres.empty()) {
               Eigen::Vector3f c = m.eye_centres[0];
               for (const auto& e : m.eye_centres)
                 if ((e - P).squaredNorm() < (c - P).squaredNorm()) c = e;
               const Eigen::Vector3f d = (P - c).normalized();
               const float cg = d.dot(m.gaze);
-              Eigen::Vector3f alb(0.62f, 0.58f, 0.54f);                      // sclera
-              if (cg > 0.975f) alb = Eigen::Vector3f(0.01f, 0.01f, 0.01f);    // pupil
-              else if (cg > 0.87f) alb = Eigen::Vector3f(0.10f, 0.055f, 0.03f);  // iris
+              Eigen::Vector3f alb(0.62f, 0.58f, 0.54f);  // sclera
+              if (cg > 0.975f)
+                alb = Eigen::Vector3f(0.01f, 0.01f, 0.01f);  // pupil
+              else if (cg > 0.87f)
+                alb = Eigen::Vector3f(0.10f, 0.055f, 0.03f);  // iris
               const Eigen::Vector3f Hs = (L + V).normalized();
               const float nl = std::max(0.f, N.dot(L));
               const float wet = 0.6f * std::pow(std::max(0.f, N.dot(Hs)), 300.f);
@@ -386,7 +396,8 @@ RenderResult HairRenderer::render(const ViewGeometry& view, const RenderSettings
               float dmin = 1e30f;
               for (const auto& [a, b] : m.marks) {
                 const Eigen::Vector3f ab = b - a;
-                const float t = std::clamp((P - a).dot(ab) / std::max(ab.squaredNorm(), 1e-12f), 0.f, 1.f);
+                const float t =
+                    std::clamp((P - a).dot(ab) / std::max(ab.squaredNorm(), 1e-12f), 0.f, 1.f);
                 dmin = std::min(dmin, (P - (a + t * ab)).norm());
               }
               // Soft-edged and not fully opaque, like real brows over skin.
@@ -398,7 +409,8 @@ RenderResult HairRenderer::render(const ViewGeometry& view, const RenderSettings
             const float nl = std::max(0.f, N.dot(L));
             const float nl2 = std::max(0.f, N.dot(L2));
             const Eigen::Vector3f Hs = (L + V).normalized();
-            const float spec = (cloth ? 0.01f : 0.05f) * std::pow(std::max(0.f, N.dot(Hs)), 30.f) * sh;
+            const float spec =
+                (cloth ? 0.01f : 0.05f) * std::pow(std::max(0.f, N.dot(Hs)), 30.f) * sh;
             acc += albedo * (1.3f * nl * sh + 0.3f * nl2 + 0.18f) + Eigen::Vector3f::Constant(spec);
           }
         }

@@ -18,18 +18,18 @@ namespace hairgraph {
 
 /// How a view is rendered (world units are pixels of the nominal camera).
 struct RenderSettings {
-  int supersample = 3;                ///< n x n samples per pixel
-  bool shadows = true;                ///< hair self-shadowing (counted hair crossings)
-  float exposure = 1.f;               ///< linear multiplier before the tone curve
-  float noise = 0.f;                  ///< sensor noise sigma, in 8-bit grey levels
-  bool textured_background = false;   ///< a mottled wall instead of a plain one
+  int supersample = 3;               ///< n x n samples per pixel
+  bool shadows = true;               ///< hair self-shadowing (counted hair crossings)
+  float exposure = 1.f;              ///< linear multiplier before the tone curve
+  float noise = 0.f;                 ///< sensor noise sigma, in 8-bit grey levels
+  bool textured_background = false;  ///< a mottled wall instead of a plain one
   Eigen::Vector3f background{0.46f, 0.47f, 0.50f};  ///< linear RGB of the wall
   Eigen::Vector3f skin{0.55f, 0.33f, 0.24f};        ///< linear RGB albedo of the head
   Eigen::Vector3f cloth{0.05f, 0.07f, 0.12f};       ///< linear RGB albedo of the clothing
   /// > 0: pinhole camera this far from the world origin along towardCamera (world units),
   /// focal length distance * scale pixels, so the plane through the origin keeps the scale.
   double perspective_distance = 0.0;
-  uint64_t seed = 1;                  ///< sample jitter and noise
+  uint64_t seed = 1;  ///< sample jitter and noise
 };
 
 /// Output of one view.

@@ -1,6 +1,6 @@
 // Synthetic capture: grow (or read) hair, frame it, render the views, write the truth.
-#include "hairgraph/paths.h"
 #include "synth.h"
+#include "hairgraph/paths.h"
 
 #include <hairgraph/fs.h>
 #include <hairgraph/hairio.h>
@@ -77,7 +77,8 @@ Strands densifyStrands(const Strands& s, size_t count, uint64_t seed) {
   for (size_t i = 0; i < s.count(); ++i)
     if (s.size(i) >= 2) usable.push_back(i);
   Strands out;
-  for (size_t i : usable) out.add(std::vector<Eigen::Vector3f>(s.strand(i), s.strand(i) + s.size(i)));
+  for (size_t i : usable)
+    out.add(std::vector<Eigen::Vector3f>(s.strand(i), s.strand(i) + s.size(i)));
   if (usable.size() < 4 || out.count() >= count) return out;
   // Neighbours by root (brute force on a coarse grid of candidates is plenty here).
   const size_t k = 6;
@@ -224,8 +225,10 @@ cv::Mat drawStrokes(const cv::Mat& hair, const cv::Mat& face, uint64_t seed) {
   for (int r = 0; r < strokes.rows; ++r)
     for (int c = 0; c < strokes.cols; ++c) {
       const cv::Vec3b v = strokes.at<cv::Vec3b>(r, c);
-      if (v[0] >= 128 && v[0] >= v[2]) out.at<cv::Vec3b>(r, c) = cv::Vec3b(255, 0, 0);
-      else if (v[2] >= 128) out.at<cv::Vec3b>(r, c) = cv::Vec3b(0, 0, 255);
+      if (v[0] >= 128 && v[0] >= v[2])
+        out.at<cv::Vec3b>(r, c) = cv::Vec3b(255, 0, 0);
+      else if (v[2] >= 128)
+        out.at<cv::Vec3b>(r, c) = cv::Vec3b(0, 0, 255);
     }
   return out;
 }
@@ -255,15 +258,16 @@ SynthStats makeSyntheticCapture(const SynthOptions& opt, const std::string& out_
   if (lm_path.empty() && ict_default) lm_path = assets + "/ict/landmarks.txt";
   SynthHead head = loadSynthHead(head_path, lm_path, ict_default || !lm_path.empty());
   // The head proper (truth head.obj, framing): without eyeballs and clothing.
-  const size_t head_triangles = head.eye_end > head.eye_begin ? head.eye_begin : head.triangles.size();
+  const size_t head_triangles =
+      head.eye_end > head.eye_begin ? head.eye_begin : head.triangles.size();
   if (ict_default) addTorso(head, -15.f, 30.f);  // the ICT bust is open below
   log("head " + head_path + ": " + std::to_string(head.vertices.size()) + " vertices, " +
       std::to_string(head.triangles.size()) + " triangles, " +
       std::to_string(head.scalp_triangles.size()) + " scalp triangles");
 
   // --- Hair (template frame).
-  Strands hair;          // the truth, template frame
-  Strands render_hair;   // what is rendered (denser for real models)
+  Strands hair;         // the truth, template frame
+  Strands render_hair;  // what is rendered (denser for real models)
   std::vector<Eigen::Vector3f> colours;
   if (!opt.hair_path.empty()) {
     const auto tg = std::chrono::steady_clock::now();
@@ -340,10 +344,11 @@ SynthStats makeSyntheticCapture(const SynthOptions& opt, const std::string& out_
   }
   const Eigen::Vector3f centre_world = pose.apply(skull).cast<float>();
   HairRenderer renderer(head_world, head.triangles, hair_world, colours,
-                              float(opt.hair_radius_cm * s), centre_world, head.cloth_begin);
+                        float(opt.hair_radius_cm * s), centre_world, head.cloth_begin);
   if (head.eye_end > head.eye_begin) {
     std::vector<Eigen::Vector3f> eyes;
-    for (const auto& e : head.eye_centres) eyes.push_back(pose.apply(e.cast<double>()).cast<float>());
+    for (const auto& e : head.eye_centres)
+      eyes.push_back(pose.apply(e.cast<double>()).cast<float>());
     renderer.setEyes(head.eye_begin, head.eye_end, eyes, Eigen::Vector3f(0, 0, 1));
   }
   if (head.landmark_vertices.size() == 68) {
@@ -440,7 +445,8 @@ SynthStats makeSyntheticCapture(const SynthOptions& opt, const std::string& out_
         std::string text = readFile(lm_file);
         if (!text.empty() && text.back() != '\n') text += '\n';
         text += "visible: [";
-        for (size_t i = 0; i < visible.size(); ++i) text += (i ? ", " : "") + std::to_string(visible[i]);
+        for (size_t i = 0; i < visible.size(); ++i)
+          text += (i ? ", " : "") + std::to_string(visible[i]);
         writeFileAtomic(lm_file, text + "]\n");
       }
     }
@@ -466,23 +472,27 @@ SynthStats makeSyntheticCapture(const SynthOptions& opt, const std::string& out_
     std::string text = readFile(truth + "/cameras.yaml");
     if (!text.empty() && text.back() != '\n') text += '\n';
     char buf[160];
-    std::snprintf(buf, sizeof buf, "perspective: {focal_mm_35: %.6g, distance: %.10g, focal_px: %.10g}\n",
+    std::snprintf(buf, sizeof buf,
+                  "perspective: {focal_mm_35: %.6g, distance: %.10g, focal_px: %.10g}\n",
                   opt.focal_mm, perspective_distance, perspective_distance);
     writeFileAtomic(truth + "/cameras.yaml", text + buf);
   }
   writePose(truth + "/pose.yaml", pose);
-  writeUscData(truth + "/strands.data", subsetStrands(hair, size_t(std::max(0, opt.truth_strands))));
+  writeUscData(truth + "/strands.data",
+               subsetStrands(hair, size_t(std::max(0, opt.truth_strands))));
   // Vertices past the last rendered one (ICT eyes, teeth) are left out; indices are kept.
   // The clothing is not part of the head.
   const std::vector<Eigen::Vector3i> head_tris(head.triangles.begin(),
                                                head.triangles.begin() + long(head_triangles));
   int last_vertex = 0;
   for (const auto& t : head_tris) last_vertex = std::max({last_vertex, t[0], t[1], t[2]});
-  writeObj(truth + "/head.obj",
-           std::vector<Eigen::Vector3f>(head.vertices.begin(), head.vertices.begin() + last_vertex + 1),
-           head_tris);
+  writeObj(
+      truth + "/head.obj",
+      std::vector<Eigen::Vector3f>(head.vertices.begin(), head.vertices.begin() + last_vertex + 1),
+      head_tris);
   stats.total_seconds = seconds(t0);
-  log("capture written to " + out_dir + " in " + std::to_string(stats.total_seconds).substr(0, 5) + " s");
+  log("capture written to " + out_dir + " in " + std::to_string(stats.total_seconds).substr(0, 5) +
+      " s");
   return stats;
 }
 

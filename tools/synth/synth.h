@@ -20,13 +20,13 @@
 namespace hairgraph {
 
 struct SynthOptions {
-  std::string style = "bob";      ///< procedural style (hairStyleNames()), unless hair_path
+  std::string style = "bob";  ///< procedural style (hairStyleNames()), unless hair_path
   uint64_t seed = 1;
-  std::string head_path;          ///< OBJ head ("" = assets/ict/head.obj, or the identity)
-  std::string head_landmarks;     ///< 68 vertex indices ("" = assets/ict/landmarks.txt for ICT heads)
-  int identity = -1;              ///< >= 0: assets/ict/identity00N.obj
-  std::string hair_path;          ///< real hair model (.data/.hair/.tfx), template frame cm
-  int strands = 0;                ///< rendered strands (0 = the style's default)
+  std::string head_path;       ///< OBJ head ("" = assets/ict/head.obj, or the identity)
+  std::string head_landmarks;  ///< 68 vertex indices ("" = assets/ict/landmarks.txt for ICT heads)
+  int identity = -1;           ///< >= 0: assets/ict/identity00N.obj
+  std::string hair_path;       ///< real hair model (.data/.hair/.tfx), template frame cm
+  int strands = 0;             ///< rendered strands (0 = the style's default)
   int width = 540, height = 720;
   std::vector<double> azimuths{0, 45, 90, 135, 180, 225, 270, 315};
   double px_per_cm = 0;           ///< pose scale (0 = frame the head and hair automatically)

@@ -117,8 +117,8 @@ TEST(Render, TrueMaskMatchesTheProjectedStrands) {
       const Eigen::Vector2d a = v.project(s.strand(i)[j].cast<double>());
       const Eigen::Vector2d b = v.project(s.strand(i)[j + 1].cast<double>());
       // Pixel (row, col) covers [col, col+1): OpenCV's integer point is its centre.
-      cv::line(proj, cv::Point2d(a.x() - 0.5, a.y() - 0.5), cv::Point2d(b.x() - 0.5, b.y() - 0.5), 255, 1,
-               cv::LINE_8);
+      cv::line(proj, cv::Point2d(a.x() - 0.5, a.y() - 0.5), cv::Point2d(b.x() - 0.5, b.y() - 0.5),
+               255, 1, cv::LINE_8);
     }
   cv::Mat proj_d, mask_d;
   cv::dilate(proj, proj_d, cv::Mat::ones(3, 3, CV_8U));
@@ -129,7 +129,8 @@ TEST(Render, TrueMaskMatchesTheProjectedStrands) {
   cv::bitwise_and(res.mask, proj_d, a);
   cv::bitwise_and(proj, mask_d, b);
   EXPECT_GT(cv::countNonZero(a) / in_mask, 0.99) << "mask pixels away from every strand";
-  EXPECT_GT(cv::countNonZero(b) / double(cv::countNonZero(proj)), 0.97) << "strands missing from mask";
+  EXPECT_GT(cv::countNonZero(b) / double(cv::countNonZero(proj)), 0.97)
+      << "strands missing from mask";
 }
 
 TEST(Render, OrientationTruthOfStraightLinesIsTheirAngle) {

@@ -37,9 +37,9 @@ struct KeyIngredients {
   };
   std::string type;
   int version = 0;
-  std::string view;            ///< the instance's view ("" if not per view)
+  std::string view;  ///< the instance's view ("" if not per view)
   double azimuth_deg = 0.0;
-  std::vector<View> views;     ///< all capture views (nodes may read them)
+  std::vector<View> views;  ///< all capture views (nodes may read them)
   std::map<std::string, std::string> params;
   std::vector<std::pair<std::string, std::vector<Item>>> inputs;  ///< port -> files
 

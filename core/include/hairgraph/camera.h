@@ -29,9 +29,9 @@ struct Camera {
   /// Roll about the viewing axis, applied after elevation (counter-clockwise seen from the
   /// camera): right = cos(r) right1 + sin(r) up1, up = -sin(r) right1 + cos(r) up1.
   double roll_deg = 0;
-  double scale = 1.0;        ///< pixels per world unit
-  double cx = 0.0, cy = 0.0; ///< pixel position of the world origin
-  int width = 0, height = 0; ///< image size in pixels
+  double scale = 1.0;         ///< pixels per world unit
+  double cx = 0.0, cy = 0.0;  ///< pixel position of the world origin
+  int width = 0, height = 0;  ///< image size in pixels
 
   Eigen::Vector3d right() const;
   Eigen::Vector3d up() const;

@@ -34,11 +34,11 @@ struct CaptureView {
 };
 
 struct Capture {
-  std::string dir;               ///< absolute
+  std::string dir;                 ///< absolute
   std::vector<CaptureView> views;  ///< sorted by azimuth
-  std::string pose;              ///< optional pose.yaml (absolute) or empty
-  std::string cameras;           ///< optional cameras.yaml (absolute) or empty
-  int width = 0, height = 0;     ///< common photo size (EXIF orientation applied)
+  std::string pose;                ///< optional pose.yaml (absolute) or empty
+  std::string cameras;             ///< optional cameras.yaml (absolute) or empty
+  int width = 0, height = 0;       ///< common photo size (EXIF orientation applied)
 
   /// Reads a capture folder. Throws Error for a missing folder, no views, missing or
   /// duplicate views, unreadable photos and photos of different sizes.

@@ -124,7 +124,7 @@ struct Instance {
   std::string type;
   const Plugin* plugin = nullptr;
   std::optional<View> view;
-  Params params;  ///< canonical values, defaults filled in
+  Params params;                  ///< canonical values, defaults filled in
   std::vector<PlanInput> inputs;  ///< every input port of the spec, in spec order
   std::vector<int> deps;          ///< producers, sorted, unique
   SourceLoc loc;

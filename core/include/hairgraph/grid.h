@@ -17,7 +17,7 @@ namespace hairgraph {
 
 struct GridFrame {
   int nx = 0, ny = 0, nz = 0;
-  double voxel = 1.0;                         ///< voxel edge (world units)
+  double voxel = 1.0;                                ///< voxel edge (world units)
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();  ///< world position of voxel (0,0,0)'s centre
 
   size_t size() const { return size_t(nx) * ny * nz; }
@@ -35,7 +35,7 @@ struct GridFrame {
 /// A set of dense grids sharing one frame.
 struct GridSet {
   GridFrame frame;
-  std::map<std::string, std::vector<float>> scalars;           ///< size() floats each
+  std::map<std::string, std::vector<float>> scalars;            ///< size() floats each
   std::map<std::string, std::vector<Eigen::Vector3f>> vectors;  ///< size() vectors each
 
   const std::vector<float>& scalar(const std::string& name) const;  ///< throws Error

@@ -25,12 +25,12 @@ void writeUscData(const std::string& path, const Strands& s);
 /// Cem Yuksel's `.hair` with its optional per-point arrays (empty when absent).
 struct CyHair {
   Strands strands;
-  std::vector<float> thickness;            ///< per point, or empty
-  std::vector<float> transparency;         ///< per point, or empty
-  std::vector<Eigen::Vector3f> colors;     ///< per point, or empty
+  std::vector<float> thickness;         ///< per point, or empty
+  std::vector<float> transparency;      ///< per point, or empty
+  std::vector<Eigen::Vector3f> colors;  ///< per point, or empty
   float default_thickness = 1.f, default_transparency = 0.f;
   Eigen::Vector3f default_color = Eigen::Vector3f::Constant(1.f);
-  std::string info;                        ///< up to 88 characters
+  std::string info;  ///< up to 88 characters
 };
 /// 128-byte header ("HAIR", uint32 numStrands, numPoints, flags, defaultSegments, float
 /// defaultThickness, defaultTransparency, float[3] defaultColor, char[88] info), then the
@@ -43,9 +43,9 @@ void writeCyHair(const std::string& path, const CyHair& hair);
 
 /// AMD TressFX `.tfx` version 4.
 struct TfxHair {
-  Strands strands;                       ///< numHairStrands strands of numVerticesPerStrand
-  int vertices_per_strand = 0;           ///< 4, 8, 16, 32 or 64
-  std::vector<float> inverse_mass;       ///< position w per vertex (0 = pinned root vertex)
+  Strands strands;                         ///< numHairStrands strands of numVerticesPerStrand
+  int vertices_per_strand = 0;             ///< 4, 8, 16, 32 or 64
+  std::vector<float> inverse_mass;         ///< position w per vertex (0 = pinned root vertex)
   std::vector<Eigen::Vector2f> strand_uv;  ///< per strand, or empty when absent
 };
 /// Header of 160 bytes: float version (4), uint numHairStrands, numVerticesPerStrand,

@@ -11,7 +11,7 @@ namespace hairgraph {
 
 struct Landmarks {
   std::string view;
-  double confidence = 1.0;  ///< 0..1
+  double confidence = 1.0;              ///< 0..1
   std::vector<Eigen::Vector2d> points;  ///< 68 pixel positions (col, row)
 };
 

@@ -23,17 +23,17 @@ constexpr int kAbiVersion = 1;
 /// Port types. A graph may only connect an output to an input of the same type.
 /// The string is what `hairgraph nodes NAME` prints and graph errors name.
 namespace port {
-constexpr const char* kImage = "image";          ///< colour or grey image (PNG/EXR/JPEG), image.h
-constexpr const char* kMask = "mask";            ///< 8-bit single channel PNG, 255 = hair
-constexpr const char* kStrokes = "strokes";      ///< user strokes image (segment/README.md)
-constexpr const char* kOrientMap = "orient_map"; ///< 2D orientation + confidence EXR, orient_map.h
-constexpr const char* kLandmarks = "landmarks";  ///< 68 2D points YAML, landmarks.h
-constexpr const char* kPose = "pose";            ///< similarity transform YAML, pose.h
-constexpr const char* kCameras = "cameras";      ///< per-view orthographic cameras YAML, camera.h
-constexpr const char* kGrid = "grid";            ///< OpenVDB file (hull / orientation), grid.h
-constexpr const char* kMesh = "mesh";            ///< OBJ/PLY triangle mesh, mesh.h
-constexpr const char* kStrands = "strands";      ///< strands binary (.hgs), strands.h
-constexpr const char* kFile = "file";            ///< any file (exports, reports)
+constexpr const char* kImage = "image";           ///< colour or grey image (PNG/EXR/JPEG), image.h
+constexpr const char* kMask = "mask";             ///< 8-bit single channel PNG, 255 = hair
+constexpr const char* kStrokes = "strokes";       ///< user strokes image (segment/README.md)
+constexpr const char* kOrientMap = "orient_map";  ///< 2D orientation + confidence EXR, orient_map.h
+constexpr const char* kLandmarks = "landmarks";   ///< 68 2D points YAML, landmarks.h
+constexpr const char* kPose = "pose";             ///< similarity transform YAML, pose.h
+constexpr const char* kCameras = "cameras";       ///< per-view orthographic cameras YAML, camera.h
+constexpr const char* kGrid = "grid";             ///< OpenVDB file (hull / orientation), grid.h
+constexpr const char* kMesh = "mesh";             ///< OBJ/PLY triangle mesh, mesh.h
+constexpr const char* kStrands = "strands";       ///< strands binary (.hgs), strands.h
+constexpr const char* kFile = "file";             ///< any file (exports, reports)
 }  // namespace port
 
 /// Parameter value types.
@@ -46,7 +46,7 @@ struct ParamSpec {
   std::string default_value;  ///< as written in YAML ("45", "true", "[1, 2]", "bob")
   double min = -1e300;        ///< inclusive range for Int/Float (and each FloatList element)
   double max = 1e300;
-  std::string doc;            ///< one line
+  std::string doc;                   ///< one line
   std::vector<std::string> choices;  ///< for String: allowed values (empty = any)
 };
 
@@ -149,6 +149,6 @@ struct NodeDescriptor {
 
 /// The one exported symbol of a node plugin.
 #define HAIRGRAPH_ENTRY_NAME "hairgraph_node_descriptor"
-#define HAIRGRAPH_NODE_ENTRY                                                                 \
-  extern "C" __attribute__((visibility("default"))) const ::hairgraph::NodeDescriptor*      \
+#define HAIRGRAPH_NODE_ENTRY                                                           \
+  extern "C" __attribute__((visibility("default"))) const ::hairgraph::NodeDescriptor* \
   hairgraph_node_descriptor()

@@ -14,15 +14,15 @@
 namespace hairgraph {
 
 struct RunOptions {
-  std::string graph;                 ///< graph file
-  std::string capture;               ///< capture folder
-  std::string out = "out";           ///< products (outputs: section) and pictures/
+  std::string graph;        ///< graph file
+  std::string capture;      ///< capture folder
+  std::string out = "out";  ///< products (outputs: section) and pictures/
   std::string cache = ".hairgraph/cache";
-  std::string report;                ///< JSON report path, or empty
-  int jobs = 0;                      ///< 0 = hardware concurrency
-  std::vector<std::string> force;    ///< node names or instance ids to rerun
-  std::vector<std::string> sets;     ///< node.param=value
-  int progress = -1;                 ///< -1 auto (TTY), 0 plain lines, 1 rewrite in place
+  std::string report;              ///< JSON report path, or empty
+  int jobs = 0;                    ///< 0 = hardware concurrency
+  std::vector<std::string> force;  ///< node names or instance ids to rerun
+  std::vector<std::string> sets;   ///< node.param=value
+  int progress = -1;               ///< -1 auto (TTY), 0 plain lines, 1 rewrite in place
   /// Node names or instance ids: run only these and what they need (empty = everything).
   /// Products whose producer did not take part are left as they are.
   std::vector<std::string> only;

@@ -1,7 +1,7 @@
 // Resampling, pose inversion, root pinning, and the whole export writing every file.
-#include "hairgraph/paths.h"
 #include "export.h"
 #include "fbx.h"
+#include "hairgraph/paths.h"
 #include "test_util.h"
 #include "tfx.h"
 #include "usda.h"

@@ -1,8 +1,8 @@
 // Binary FBX: the node tree Blender writes, round trip through our reader, and Blender's own
 // importer (when `blender` is on PATH) building the same vertices in the same order.
-#include "hairgraph/paths.h"
 #include "fbx.h"
 #include "export.h"
+#include "hairgraph/paths.h"
 #include "test_util.h"
 
 #include <hairgraph/fs.h>

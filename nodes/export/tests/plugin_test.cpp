@@ -1,9 +1,9 @@
 // The export plugin end to end, with a minimal NodeContext: files in (strands .hgs, pose
 // .yaml, growth and head .obj), every output file out, consistent with each other and read
 // back with core's readers.
-#include "hairgraph/paths.h"
 #include "apx.h"
 #include "fbx.h"
+#include "hairgraph/paths.h"
 #include "test_util.h"
 #include "usda.h"
 

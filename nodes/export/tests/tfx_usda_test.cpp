@@ -1,7 +1,7 @@
 // TressFX .tfx header, sizes and round trip (against the real files' layout); USD .usda
 // BasisCurves round trip.
-#include "hairgraph/paths.h"
 #include "export.h"
+#include "hairgraph/paths.h"
 #include "test_util.h"
 #include "tfx.h"
 #include "usda.h"
@@ -101,7 +101,8 @@ TEST(Tfx, OnlyTressFxCountsAndEqualStrands) {
 TEST(Tfx, RealFilesHaveOurLayout) {
   std::vector<std::pair<std::string, std::pair<uint32_t, uint32_t>>> files{
       {std::string(HAIRGRAPH_EXPORT_DIR) + "/tests/data/sintel_hair.tfx", {228, 32}}};
-  const std::string ratboy = std::string(HAIRGRAPH_SHARED_DIR) + "/assets/hair/ratboy/Ratboy_mohawk.tfx";
+  const std::string ratboy =
+      std::string(HAIRGRAPH_SHARED_DIR) + "/assets/hair/ratboy/Ratboy_mohawk.tfx";
   if (std::filesystem::exists(ratboy)) files.push_back({ratboy, {2226, 32}});
   for (const auto& [path, nm] : files) {
     const std::string b = readFile(path);
