@@ -10,6 +10,7 @@
 #include "hairgraph/node.h"
 #include "hairgraph/spec.h"
 #include "hairgraph/strands.h"
+#include "hairgraph/views.h"
 #include "trace.h"
 #include "trace_picture.h"
 
@@ -25,7 +26,10 @@ const NodeSpec& spec() {
         "2013). Output in the world frame.";
     n.inputs = {
         inputPort("grid", port::kGrid, "orientation field: 'orientation' (Vec3f), 'hull'"),
-        inputPort("growth", port::kMesh, "posed growth mesh (world frame), vertex normals")};
+        inputPort("growth", port::kMesh, "posed growth mesh (world frame), vertex normals"),
+        optionalListInput("masks", port::kMask,
+                          "hair mask of every view, for the mask test (mask_views)"),
+        optionalInput("cameras", port::kCameras, "view cameras (default: nominal cameras)")};
     n.outputs = {outputPort("strands", port::kStrands,
                             "one strand per growth-mesh vertex, root first, world frame", ".hgs")};
     n.params = {
@@ -42,6 +46,14 @@ const NodeSpec& spec() {
                   "safeguard: longest strand (voxels)"),
         boolParam("head_is_outside", "true",
                   "re-entering 'inside_head' voxels counts as leaving the hull"),
+        paramSpec("mask_views", ParamType::Int, "0", 0, 64,
+                  "mask test: a strand stops before a point more than mask_margin off the hair "
+                  "in this many views' masks (0 = off)"),
+        paramSpec("mask_margin", ParamType::Float, "2", 0, 1000,
+                  "mask test: how far off a view's hair a point may lie (voxels)"),
+        paramSpec("depth_max", ParamType::Float, "10", 0, 1000,
+                  "depth test: a strand stops before a point deeper in the hull's hair layer "
+                  "(voxels; 0 = off)"),
     };
     return n;
   }();
@@ -59,6 +71,9 @@ void run(NodeContext& ctx) {
   tp.smooth_alpha = p.getFloat("smooth_alpha");
   tp.max_length = p.getFloat("max_length");
   tp.head_is_outside = p.getBool("head_is_outside");
+  tp.mask_views = static_cast<int>(p.getInt("mask_views"));
+  tp.mask_margin = p.getFloat("mask_margin");
+  tp.depth_max = p.getFloat("depth_max");
 
   if (tp.bend_deg > tp.theta_max_deg)
     ctx.warn(
@@ -71,23 +86,32 @@ void run(NodeContext& ctx) {
   rootsFromMesh(mesh, roots, normals);
   ctx.progress(0.1, "tracing " + std::to_string(roots.size()) + " strands");
 
-  const OrientationField field(grids);
+  MaskSet masks;
+  if (tp.mask_views > 0 && ctx.hasInput("masks"))
+    for (const ViewMask& v : readViewMasks(ctx, "trace")) masks.add(v.camera, v.mask);
+  else if (tp.mask_views > 0)
+    ctx.warn("mask_views > 0 but no masks are connected: the mask test is off");
+
+  const OrientationField field(grids, tp.depth_max > 0);
   TraceStats st;
   const auto t0 = std::chrono::steady_clock::now();
-  const Strands strands = traceStrands(field, roots, normals, tp, &st);
+  const Strands strands = traceStrands(field, roots, normals, tp, &st, &masks);
   const double ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   writeStrands(ctx.output("strands"), strands);
 
-  char msg[400];
+  char msg[512];
   std::snprintf(
       msg, sizeof msg,
       "%zu strands, %zu points, mean length %.1f voxels, %zu stopped by score (%zu left "
       "the hull, %zu re-entered the head, %zu turned sharply, %zu lost the field), %zu by "
-      "max_length, %zu fallback, %zu roots outside the hull, %.1f ms",
+      "the masks (%zu views), %zu by depth, %zu by max_length, %zu fallback, %zu roots outside the "
+      "hull, "
+      "%.1f ms",
       st.strands, st.points, st.mean_length / field.frame().voxel, st.stopped_by_score,
       st.ended_outside_hull, st.ended_in_head, st.ended_by_turn, st.ended_without_field,
-      st.stopped_by_length, st.fallback, st.roots_outside_hull, ms);
+      st.stopped_by_masks, masks.size(), st.stopped_by_depth, st.stopped_by_length, st.fallback,
+      st.roots_outside_hull, ms);
   ctx.progress(0.9, msg);
   if (st.fallback > 0)
     ctx.warn(std::to_string(st.fallback) + " of " + std::to_string(st.strands) +
@@ -100,6 +124,6 @@ void run(NodeContext& ctx) {
 }  // namespace
 
 HAIRGRAPH_NODE_ENTRY {
-  static const NodeDescriptor d{kAbiVersion, "trace", 2, &spec, &run};
+  static const NodeDescriptor d{kAbiVersion, "trace", 3, &spec, &run};
   return &d;
 }

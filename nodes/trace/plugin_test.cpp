@@ -51,6 +51,9 @@ TEST(TracePlugin, OneStrandPerGrowthVertexThroughFiles) {
 
   ctx.setInput("grid", (dir / "grid.vdb").string());
   ctx.setInput("growth", (dir / "growth.obj").string());
+  // The hull fills the whole grid: a solid 30-voxel slab is deeper than any hair layer, so
+  // the default depth test (depth_max 10) would end the strands 10 voxels in.
+  ctx.setParam("depth_max", "0");
   d->run(ctx);
 
   const Strands s = readStrands(ctx.output("strands"));
@@ -67,4 +70,17 @@ TEST(TracePlugin, OneStrandPerGrowthVertexThroughFiles) {
   EXPECT_TRUE(fs::exists(dir / "pictures" / "strands_front.png"));
   EXPECT_TRUE(fs::exists(dir / "pictures" / "strands_side.png"));
   std::printf("%s\n", ctx.lastMessage().c_str());
+
+  // With the default depth test: the grid's border is the only non-hull, so a voxel's depth
+  // is its run of hull voxels below the grid's top (y = 28) or its distance to the side. Root
+  // row 0 (y = 10) is 10 voxels (of 2) below the top: the first step would be deeper, so
+  // those 4 roots get the 2-point fallback; the 11 others in the grid run down to depth 10
+  // (y = 10) and end there, by depth.
+  ctx.setParam("depth_max", "10");
+  d->run(ctx);
+  const Strands t = readStrands(ctx.output("strands"));
+  ASSERT_EQ(t.count(), 16u);
+  EXPECT_EQ(t.size(0), 2u);
+  EXPECT_NEAR(t.strand(12)[t.size(12) - 1].y(), 10.f, 0.01f);
+  EXPECT_NE(ctx.lastMessage().find(" 11 by depth"), std::string::npos) << ctx.lastMessage();
 }

@@ -9,12 +9,14 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <opencv2/imgproc.hpp>
 
 #include "hairgraph/node.h"
 
 namespace hairgraph {
 
-OrientationField::OrientationField(const GridSet& grids) : frame_(grids.frame) {
+OrientationField::OrientationField(const GridSet& grids, bool with_depth) : frame_(grids.frame) {
   auto o = grids.vectors.find("orientation");
   if (o == grids.vectors.end()) throw Error("trace: the grid has no 'orientation' grid");
   if (o->second.size() != frame_.size())
@@ -26,6 +28,7 @@ OrientationField::OrientationField(const GridSet& grids) : frame_(grids.frame) {
   auto head = grids.scalars.find("inside_head");
   if (head != grids.scalars.end() && head->second.size() == frame_.size())
     head_ = head->second.data();
+  if (with_depth) computeDepth();
 }
 
 bool OrientationField::orientation(const Eigen::Vector3d& p_world, Eigen::Vector3d& d) const {
@@ -86,6 +89,121 @@ bool OrientationField::insideHead(const Eigen::Vector3d& p_world) const {
   return head_[idx] > 0.5f;
 }
 
+void MaskSet::add(const Camera& camera, const cv::Mat& mask) {
+  if (mask.empty() || mask.type() != CV_8UC1)
+    throw Error("trace: a mask must be 8-bit, one channel");
+  View v;
+  v.camera = camera;
+  // distanceTransform measures each non-zero pixel's distance to the nearest zero: feed it
+  // the not-hair pixels so that the result is the distance to the hair.
+  const cv::Mat not_hair = mask == 0;
+  if (cv::countNonZero(not_hair) == int(mask.total()))
+    v.dist = cv::Mat(mask.size(), CV_32F, cv::Scalar(std::numeric_limits<float>::infinity()));
+  else
+    cv::distanceTransform(not_hair, v.dist, cv::DIST_L2, cv::DIST_MASK_PRECISE, CV_32F);
+  views_.push_back(std::move(v));
+}
+
+int MaskSet::viewsOff(const Eigen::Vector3d& p, double margin) const {
+  int off = 0;
+  for (const View& v : views_) {
+    const Eigen::Vector2d px = v.camera.project(p);
+    const int col = static_cast<int>(std::floor(px.x()));
+    const int row = static_cast<int>(std::floor(px.y()));
+    if (col < 0 || row < 0 || col >= v.dist.cols || row >= v.dist.rows) {
+      ++off;
+      continue;
+    }
+    if (v.dist.at<float>(row, col) > margin * v.camera.scale) ++off;
+  }
+  return off;
+}
+
+namespace {
+// Felzenszwalb & Huttenlocher's exact 1D squared distance transform: d[q] = min_r (q - r)^2 +
+// f[r] over n samples (f 0 on sources, large elsewhere); v, z are scratch of n and n + 1.
+void edt1d(const double* f, double* d, int n, std::vector<int>& v, std::vector<double>& z) {
+  const double inf = std::numeric_limits<double>::infinity();
+  int k = 0;
+  v[0] = 0;
+  z[0] = -inf;
+  z[1] = inf;
+  for (int q = 1; q < n; ++q) {
+    double s;
+    for (;;) {
+      const int r = v[k];
+      s = ((f[q] + double(q) * q) - (f[r] + double(r) * r)) / (2.0 * (q - r));
+      if (s > z[k]) break;
+      --k;  // z[0] = -inf ends this at k = 0
+    }
+    ++k;
+    v[k] = q;
+    z[k] = s;
+    z[k + 1] = inf;
+  }
+  k = 0;
+  for (int q = 0; q < n; ++q) {
+    while (z[k + 1] < q) ++k;
+    const double dq = double(q - v[k]);
+    d[q] = dq * dq + f[v[k]];
+  }
+}
+}  // namespace
+
+void OrientationField::computeDepth() {
+  const GridFrame& f = frame_;
+  depth_.assign(f.size(), 0.0f);
+  // Sources: not in the hull, or in the head. A large finite value stands for "far" so
+  // that the parabola arithmetic stays finite.
+  const double far = 1e12;
+  auto source = [&](size_t idx) {
+    return (hull_ && !(hull_[idx] > 0.5f)) || (head_ && head_[idx] > 0.5f);
+  };
+  const int n = std::max(f.nx, f.nz);
+  std::vector<double> a(n), b(n), col(size_t(f.nx) * f.nz);
+  std::vector<int> v(n);
+  std::vector<double> z(n + 1);
+  for (int j = 0; j < f.ny; ++j) {
+    // Along x for every z row, then along z for every x column: the squared distance.
+    for (int k = 0; k < f.nz; ++k) {
+      for (int i = 0; i < f.nx; ++i) a[i] = source(f.index(i, j, k)) ? 0.0 : far;
+      edt1d(a.data(), b.data(), f.nx, v, z);
+      for (int i = 0; i < f.nx; ++i) col[size_t(k) * f.nx + i] = b[i];
+    }
+    for (int i = 0; i < f.nx; ++i) {
+      for (int k = 0; k < f.nz; ++k) a[k] = col[size_t(k) * f.nx + i];
+      edt1d(a.data(), b.data(), f.nz, v, z);
+      for (int k = 0; k < f.nz; ++k)
+        depth_[f.index(i, j, k)] = float(std::sqrt(std::min(b[k], far)));
+    }
+  }
+  // Outside the grid counts as a source, so the slice border is at most its distance.
+  for (int k = 0; k < f.nz; ++k)
+    for (int j = 0; j < f.ny; ++j)
+      for (int i = 0; i < f.nx; ++i) {
+        const float border = float(1 + std::min({i, k, f.nx - 1 - i, f.nz - 1 - k}));
+        float& d = depth_[f.index(i, j, k)];
+        d = std::min(d, border);
+      }
+  // The column: hull voxels above, up to the first source (or the grid's top).
+  for (int k = 0; k < f.nz; ++k)
+    for (int i = 0; i < f.nx; ++i) {
+      int run = 0;
+      for (int j = f.ny - 1; j >= 0; --j) {
+        const size_t idx = f.index(i, j, k);
+        run = source(idx) ? 0 : run + 1;
+        depth_[idx] = std::min(depth_[idx], float(run));
+      }
+    }
+}
+
+double OrientationField::depth(const Eigen::Vector3d& p_world) const {
+  if (depth_.empty()) throw Error("trace: the depth test needs OrientationField(grids, true)");
+  size_t idx;
+  if (!nearestVoxel(frame_, p_world, idx)) return 0.0;
+  return depth_[idx];
+}
+
 Eigen::Vector3d bentNormal(const Eigen::Vector3d& n_in, double bend_deg) {
   const double len = n_in.norm();
   if (!(len > 1e-12)) return Eigen::Vector3d(0, -1, 0);
@@ -102,13 +220,17 @@ Eigen::Vector3d bentNormal(const Eigen::Vector3d& n_in, double bend_deg) {
 
 TraceStop traceStrand(const OrientationField& field, const Eigen::Vector3d& p0,
                       const Eigen::Vector3d& n, const TraceParams& params,
-                      std::vector<Eigen::Vector3f>& out, UncertainCause* cause) {
+                      std::vector<Eigen::Vector3f>& out, UncertainCause* cause,
+                      const MaskSet* masks) {
   const double voxel = field.frame().voxel;
   const double delta = params.step * voxel;
   const double cos_max = std::cos(params.theta_max_deg * M_PI / 180.0);
   const size_t max_steps =
       std::max<size_t>(1, static_cast<size_t>(std::ceil(params.max_length / params.step)));
   const int max_score = std::max(1, params.max_score);
+  const bool mask_test = masks && !masks->empty() && params.mask_views > 0;
+  const double margin = params.mask_margin * voxel;
+  const bool depth_test = params.depth_max > 0;
 
   const Eigen::Vector3d bent = bentNormal(n, params.bend_deg);
   out.clear();
@@ -158,7 +280,18 @@ TraceStop traceStrand(const OrientationField& field, const Eigen::Vector3d& p0,
       dir = d_prev;
       if (streak == UncertainCause::None) streak = now;
     }
-    p += delta * dir;
+    const Eigen::Vector3d next = p + delta * dir;
+    // Mask test: a point seen off the hair by enough views is not hair, whatever the hull.
+    if (mask_test && masks->viewsOff(next, margin) >= params.mask_views) {
+      why = TraceStop::Masks;
+      break;
+    }
+    // Depth test: hair is a layer; a point deep inside a solid slice of the hull is not hair.
+    if (depth_test && field.depth(next) > params.depth_max) {
+      why = TraceStop::Depth;
+      break;
+    }
+    p = next;
     out.push_back(p.cast<float>());
     d_prev = dir;
     // Rule 7.
@@ -168,7 +301,7 @@ TraceStop traceStrand(const OrientationField& field, const Eigen::Vector3d& p0,
     }
   }
   if (cause) *cause = why == TraceStop::Score ? streak : UncertainCause::None;
-  if (!any_certain) {
+  if (!any_certain || out.size() < 2) {
     // No valid step: a short guide along the bent normal, so that the vertex has a strand.
     out.resize(1);
     out.push_back((p0 + delta * bent).cast<float>());
@@ -216,7 +349,7 @@ void smoothStrand(std::vector<Eigen::Vector3f>& pts, int iterations, double alph
 
 Strands traceStrands(const OrientationField& field, const std::vector<Eigen::Vector3d>& roots,
                      const std::vector<Eigen::Vector3d>& normals, const TraceParams& params,
-                     TraceStats* stats) {
+                     TraceStats* stats, const MaskSet* masks) {
   if (roots.size() != normals.size()) throw Error("trace: roots and normals differ in count");
   const size_t n = roots.size();
   std::vector<std::vector<Eigen::Vector3f>> lines(n);
@@ -225,7 +358,7 @@ Strands traceStrands(const OrientationField& field, const std::vector<Eigen::Vec
   const double alpha = params.smooth_alpha * field.frame().voxel;
   tbb::parallel_for(tbb::blocked_range<size_t>(0, n), [&](const tbb::blocked_range<size_t>& r) {
     for (size_t i = r.begin(); i != r.end(); ++i) {
-      why[i] = traceStrand(field, roots[i], normals[i], params, lines[i], &cause[i]);
+      why[i] = traceStrand(field, roots[i], normals[i], params, lines[i], &cause[i], masks);
       smoothStrand(lines[i], params.smooth_iterations, alpha);
     }
   });
@@ -244,6 +377,8 @@ Strands traceStrands(const OrientationField& field, const std::vector<Eigen::Vec
       if (why[i] == TraceStop::Score) ++stats->stopped_by_score;
       if (why[i] == TraceStop::MaxLength) ++stats->stopped_by_length;
       if (why[i] == TraceStop::Fallback) ++stats->fallback;
+      if (why[i] == TraceStop::Masks) ++stats->stopped_by_masks;
+      if (why[i] == TraceStop::Depth) ++stats->stopped_by_depth;
       if (why[i] == TraceStop::Score) {
         stats->ended_outside_hull += cause[i] == UncertainCause::OutsideHull;
         stats->ended_in_head += cause[i] == UncertainCause::Head;

@@ -4,9 +4,11 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
 
+#include "hairgraph/camera.h"
 #include "hairgraph/grid.h"
 #include "hairgraph/strands.h"
 
@@ -22,10 +24,17 @@ struct TraceParams {
   double smooth_alpha = 1.0;    ///< Iben et al. smoothing length alpha, in voxels
   double max_length = 400.0;    ///< safeguard: strands stop after this length, in voxels
   bool head_is_outside = true;  ///< re-entering "inside_head" voxels counts as rule 1
+  /// Mask test (ours): a strand stops before a point that lies more than mask_margin voxels
+  /// off the hair in at least mask_views views' masks (0 = off, or no masks given).
+  int mask_views = 0;
+  double mask_margin = 2.0;  ///< voxels
+  /// Depth test (ours): a strand stops before a point deeper than this in the hull
+  /// (OrientationField::depth, voxels; 0 = off).
+  double depth_max = 0.0;
 };
 
 /// Why a strand stopped (for statistics).
-enum class TraceStop { Score, MaxLength, Fallback };
+enum class TraceStop { Score, MaxLength, Fallback, Masks, Depth };
 /// What made the first step of a strand's last run of uncertain steps uncertain (for
 /// strands stopped by the score): rule 1 (outside the hull or the grid), re-entering the
 /// head, rules 3/4 (a turn sharper than theta_max), or no orientation at the point.
@@ -36,7 +45,9 @@ struct TraceStats {
   size_t points = 0;
   size_t stopped_by_score = 0;
   size_t stopped_by_length = 0;
-  size_t fallback = 0;  ///< roots that got the 2-point bent-normal strand
+  size_t fallback = 0;          ///< roots that got the 2-point bent-normal strand
+  size_t stopped_by_masks = 0;  ///< strands that reached a point off the masks (mask test)
+  size_t stopped_by_depth = 0;  ///< strands that reached a point too deep in the hull
   size_t roots_outside_hull = 0;
   /// Strands stopped by the score, by what started their final uncertain run.
   size_t ended_outside_hull = 0, ended_in_head = 0, ended_by_turn = 0, ended_without_field = 0;
@@ -49,7 +60,8 @@ struct TraceStats {
 /// The GridSet must outlive the field.
 class OrientationField {
  public:
-  explicit OrientationField(const GridSet& grids);
+  /// with_depth: also compute the depth grid (depth(), the depth test).
+  explicit OrientationField(const GridSet& grids, bool with_depth = false);
   const GridFrame& frame() const { return frame_; }
 
   /// Principal eigenvector of the trilinearly interpolated tensor sum w D D^T at a world
@@ -60,12 +72,45 @@ class OrientationField {
   bool insideHull(const Eigen::Vector3d& p_world) const;
   /// Nearest voxel's inside_head value > 0.5 (false when there is no such grid).
   bool insideHead(const Eigen::Vector3d& p_world) const;
+  /// How deep the nearest voxel lies in the hair layer, in voxels (0 outside the hull or the
+  /// grid): the smaller of its distance to the nearest voxel outside the hull or in the head
+  /// within its horizontal slice, and the number of hull voxels above it up to the first
+  /// such voxel in its column. Cameras on a circle see every horizontal slice of the hull as
+  /// the intersection of four strips, so a slice of hair that is a ring (a curtain hanging
+  /// round the neck) comes out solid; hair lies in a layer next to the slice's outline or
+  /// the head, or under the hull's top. Throws Error unless built with_depth.
+  double depth(const Eigen::Vector3d& p_world) const;
+  const std::vector<float>& depthGrid() const { return depth_; }  ///< empty without depth
 
  private:
+  void computeDepth();  // exact 2D Euclidean distance transform per slice + column runs
   GridFrame frame_;
+  std::vector<float> depth_;
   const Eigen::Vector3f* orientation_ = nullptr;
   const float* hull_ = nullptr;
   const float* head_ = nullptr;
+};
+
+/// Every view's hair mask as a distance to the nearest hair pixel, to tell how many views
+/// see a world point off the hair. Orthographic projection never lengthens distances, so a
+/// point d pixels off one view's hair is at least d / scale world units from the hair seen
+/// by that view: a conservative test, stricter than the hull's vote where it applies.
+class MaskSet {
+ public:
+  /// `mask` CV_8UC1, hair > 0, of the size of the camera's image.
+  void add(const Camera& camera, const cv::Mat& mask);
+  size_t size() const { return views_.size(); }
+  bool empty() const { return views_.empty(); }
+  /// Number of views in which p projects more than `margin` (world units) from the nearest
+  /// hair pixel; a projection off the image counts as off the hair.
+  int viewsOff(const Eigen::Vector3d& p, double margin) const;
+
+ private:
+  struct View {
+    Camera camera;
+    cv::Mat dist;  ///< CV_32F: pixels to the nearest hair pixel (0 on hair)
+  };
+  std::vector<View> views_;
 };
 
 /// The vertex normal n rotated by bend_deg about n x (0,-1,0), i.e. toward gravity.
@@ -74,10 +119,13 @@ Eigen::Vector3d bentNormal(const Eigen::Vector3d& n, double bend_deg);
 
 /// Tracks one strand from root p0 with root normal n by rules 1-7; `out` receives the raw
 /// (unsmoothed) polyline, root first, always at least 2 points. Returns why it stopped;
-/// `cause` (optional) receives what began the final run of uncertain steps.
+/// `cause` (optional) receives what began the final run of uncertain steps. With `masks`
+/// and params.mask_views > 0, the strand ends before its first point (after the root) that
+/// lies more than mask_margin voxels off the hair in mask_views or more views.
 TraceStop traceStrand(const OrientationField& field, const Eigen::Vector3d& p0,
                       const Eigen::Vector3d& n, const TraceParams& params,
-                      std::vector<Eigen::Vector3f>& out, UncertainCause* cause = nullptr);
+                      std::vector<Eigen::Vector3f>& out, UncertainCause* cause = nullptr,
+                      const MaskSet* masks = nullptr);
 
 /// Iben et al. 2013 second-order filter on edge vectors, run forward and backward (zero
 /// phase) `iterations` times, positions rebuilt from the fixed root. alpha and the mean edge
@@ -87,6 +135,6 @@ void smoothStrand(std::vector<Eigen::Vector3f>& pts, int iterations, double alph
 /// One strand per root, in root order (TBB over roots), smoothed. normals need not be unit.
 Strands traceStrands(const OrientationField& field, const std::vector<Eigen::Vector3d>& roots,
                      const std::vector<Eigen::Vector3d>& normals, const TraceParams& params,
-                     TraceStats* stats = nullptr);
+                     TraceStats* stats = nullptr, const MaskSet* masks = nullptr);
 
 }  // namespace hairgraph

@@ -9,6 +9,8 @@
 #include <functional>
 #include <random>
 
+#include "hairgraph/node.h"
+
 using namespace hairgraph;
 using Eigen::Vector3d;
 using Eigen::Vector3f;
@@ -263,4 +265,99 @@ TEST(Trace, SmoothingKeepsRootAndStraightLines) {
     amp = std::max(amp, double(std::abs(sm[k].x() - sm[k + 1].x())));
   EXPECT_LT(amp, 0.2);  // was 0.4 between neighbours
   EXPECT_NEAR(sm.back().y(), zig.back().y(), 0.5);
+}
+
+TEST(TraceDepth, SolidSliceIsDeepRingIsShallow) {
+  // A solid box hull (2 empty voxels around it) and, in a second grid, a ring of it 3
+  // voxels thick round an empty core: the box's centre is as deep as its half width, the
+  // ring never deeper than its half thickness; the top layer is shallow by the column rule.
+  const int n = 41;
+  auto box = [](const Vector3d& c) {
+    return c.x() >= 2 && c.x() <= 38 && c.y() >= 2 && c.y() <= 38 && c.z() >= 2 && c.z() <= 38;
+  };
+  const GridSet solid = makeGrid(
+      n, 1.0, [](const Vector3d&) { return Vector3d(0, -1, 0); }, box);
+  const OrientationField f(solid, true);
+  EXPECT_NEAR(f.depth({20, 10, 20}), 19, 1e-6);  // 18 hull voxels to the x, z sides
+  EXPECT_NEAR(f.depth({20, 38, 20}), 1, 1e-6);   // the top layer: one voxel in its column
+  EXPECT_NEAR(f.depth({20, 35, 20}), 4, 1e-6);   // four down from the top
+  EXPECT_NEAR(f.depth({2, 10, 20}), 1, 1e-6);    // on the side
+  EXPECT_EQ(f.depth({0, 10, 20}), 0);            // outside the hull
+  EXPECT_NEAR(f.depth({5, 10, 5}), 4, 1e-6);     // Euclidean in the slice, not per axis
+  EXPECT_NEAR(f.depth({10, 10, 12}), 9, 1e-6);
+  auto ring = [&](const Vector3d& c) {
+    const double r = std::hypot(c.x() - 20, c.z() - 20);
+    return box(c) && r >= 12 && r <= 15;
+  };
+  const GridSet hollow = makeGrid(
+      n, 1.0, [](const Vector3d&) { return Vector3d(0, -1, 0); }, ring);
+  const OrientationField h(hollow, true);
+  float deepest = 0;
+  for (size_t i = 0; i < hollow.frame.size(); ++i) deepest = std::max(deepest, h.depthGrid()[i]);
+  EXPECT_LE(deepest, 2.5f);
+  EXPECT_GE(deepest, 1.5f);
+  // Without depth the field refuses the depth query rather than answering 0.
+  const OrientationField plain(solid);
+  EXPECT_THROW(plain.depth({20, 10, 20}), Error);
+}
+
+TEST(TraceDepth, StrandRunningIntoASolidSliceStops) {
+  // Field along +x through a solid box: without the depth test the strand crosses the box;
+  // with depth_max 5 it ends where it is 5 voxels deep, every point within the limit.
+  const int n = 41;
+  auto box = [](const Vector3d& c) {
+    return c.x() >= 2 && c.x() <= 38 && c.y() >= 2 && c.y() <= 38 && c.z() >= 2 && c.z() <= 38;
+  };
+  const GridSet g = makeGrid(
+      n, 1.0, [](const Vector3d&) { return Vector3d(1, 0, 0); }, box);
+  TraceParams p = rawParams();
+  p.bend_deg = 0;
+  const Vector3d root(2, 20, 20), normal(1, 0, 0);
+  TraceStop why;
+  const auto free_run = trace(g, root, normal, p, &why);
+  EXPECT_GT(free_run.back().x(), 36);
+  p.depth_max = 5;
+  const OrientationField f(g, true);
+  std::vector<Vector3f> out;
+  why = traceStrand(f, root, normal, p, out);
+  EXPECT_EQ(why, TraceStop::Depth);
+  ASSERT_GE(out.size(), 2u);
+  for (const auto& q : out) EXPECT_LE(f.depth(q.cast<double>()), 5.0);
+  EXPECT_GT(out.back().x(), 5.5);  // depth 5 reaches to x = 6.5 (nearest voxel x 6)
+  EXPECT_LT(out.back().x(), 6.5 + 1e-4);
+}
+
+TEST(TraceMasks, StrandLeavingAKnownMaskStops) {
+  // Two views (front, side) of a 100 x 100 image, nominal cameras (world = pixels, image
+  // centre at the origin); hair where x < 10 in the front view and everywhere in the side
+  // view. A strand along +x stops before it is more than mask_margin voxels past x = 10
+  // with mask_views 1, and runs on without masks.
+  const int n = 41;
+  GridSet g = makeGrid(n, 1.0, [](const Vector3d&) { return Vector3d(1, 0, 0); });
+  g.frame.origin = Vector3d(-20, -20, -20);
+  cv::Mat front(100, 100, CV_8UC1, cv::Scalar(0)), side(100, 100, CV_8UC1, cv::Scalar(255));
+  front(cv::Rect(0, 0, 60, 100)).setTo(255);  // columns 0..59: x < 10 (col = 50 + x)
+  MaskSet masks;
+  masks.add(Camera::nominal("000", 0, 100, 100), front);
+  masks.add(Camera::nominal("090", 90, 100, 100), side);
+  EXPECT_EQ(masks.viewsOff({0, 0, 0}, 0), 0);
+  EXPECT_EQ(masks.viewsOff({12.5, 0, 0}, 2), 1);  // pixel 62: 3 px off the hair
+  EXPECT_EQ(masks.viewsOff({12.5, 0, 0}, 3), 0);
+  EXPECT_EQ(masks.viewsOff({0, 60, 0}, 1000), 2);  // off both images
+  const OrientationField f(g);
+  TraceParams p = rawParams();
+  p.bend_deg = 0;
+  p.mask_views = 1;
+  p.mask_margin = 2;
+  std::vector<Vector3f> out;
+  const Vector3d root(-10, 0, 0), normal(1, 0, 0);
+  EXPECT_EQ(traceStrand(f, root, normal, p, out, nullptr, &masks), TraceStop::Masks);
+  for (const auto& q : out) EXPECT_EQ(masks.viewsOff(q.cast<double>(), 2), 0);
+  EXPECT_GT(out.back().x(), 11.5);  // the last point within 2 px of hair column 59
+  EXPECT_LT(out.back().x(), 12.5);
+  traceStrand(f, root, normal, p, out);  // no masks: across the grid
+  EXPECT_GT(out.back().x(), 19);
+  p.mask_views = 2;  // only one view says "not hair": not enough
+  traceStrand(f, root, normal, p, out, nullptr, &masks);
+  EXPECT_GT(out.back().x(), 19);
 }
