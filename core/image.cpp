@@ -43,34 +43,36 @@ void toBgr(cv::Mat& m) {
 }  // namespace
 
 cv::Mat readImage(const std::string& path) {
+  // Read through ImageInput, not ImageBuf(path): that goes through OpenImageIO's shared
+  // ImageCache, which keeps a file's header by name, so a long-lived process (the studio)
+  // reading a rewritten file of another size decoded it into a buffer of the old size.
   auto in = OIIO::ImageInput::open(path);
   if (!in) throw Error(path + ": cannot read image: " + OIIO::geterror());
   const OIIO::ImageSpec spec = in->spec();
-  in->close();
   if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0)
     throw Error(path + ": image has no pixels");
   const bool fl = isFloatType(spec.format);
   const OIIO::TypeDesc want = fl ? OIIO::TypeDesc::FLOAT : OIIO::TypeDesc::UINT8;
+  const int nc = spec.nchannels;
+  const int keep = fl ? nc : (nc >= 3 ? 3 : 1);  // 8-bit: grey or BGR, alpha dropped
+  const int type = fl ? CV_32FC(keep) : CV_8UC(keep);
+  cv::Mat m(spec.height, spec.width, type);
+  if (!in->read_image(0, 0, 0, keep, want, m.data) || in->has_error())
+    throw Error(path + ": cannot decode image: " + in->geterror());
+  in->close();
 
-  OIIO::ImageBuf buf(path);
-  if (!buf.read(0, 0, true, want) || buf.has_error())
-    throw Error(path + ": cannot decode image: " + buf.geterror());
-  if (buf.orientation() != 1) {
-    OIIO::ImageBuf r = OIIO::ImageBufAlgo::reorient(buf);
+  const int orientation = spec.get_int_attribute("Orientation", 1);
+  if (orientation != 1) {
+    OIIO::ImageSpec stored(spec.width, spec.height, keep, want);
+    stored.attribute("Orientation", orientation);
+    const OIIO::ImageBuf wrapped(stored, m.data);  // wraps m's pixels, no copy
+    const OIIO::ImageBuf r = OIIO::ImageBufAlgo::reorient(wrapped);
     if (r.has_error()) throw Error(path + ": cannot apply EXIF orientation: " + r.geterror());
-    buf = std::move(r);
+    cv::Mat o(r.spec().height, r.spec().width, type);
+    if (!r.get_pixels(r.roi(), want, o.data))
+      throw Error(path + ": cannot apply EXIF orientation: " + r.geterror());
+    m = o;
   }
-  const OIIO::ROI roi = buf.roi();
-  const int w = roi.width(), h = roi.height();
-  int nc = buf.nchannels();
-  int keep = nc;
-  if (!fl) keep = nc >= 3 ? 3 : 1;  // 8-bit: grey or BGR, alpha dropped
-  cv::Mat m(h, w, fl ? CV_32FC(keep) : CV_8UC(keep));
-  OIIO::ROI get = roi;
-  get.chbegin = 0;
-  get.chend = keep;
-  if (!buf.get_pixels(get, want, m.data))
-    throw Error(path + ": cannot get pixels: " + buf.geterror());
   toBgr(m);
   return m;
 }

@@ -80,6 +80,27 @@ TEST(Image, ExifOrientationApplied) {
   EXPECT_LT(r.at<cv::Vec3b>(37, 10)[2], 50);
 }
 
+// A long-lived process (the studio) rewrites a capture's files and reads them again: the read
+// must see the new file, never a cached header of the old one (a stale 100x100 header on a
+// 240x180 file once overran the pixel buffer).
+TEST(Image, RewrittenFileReadsAnew) {
+  detail::TempDir d;
+  const std::string p = d.file("s.png");
+  writeImage(p, pattern(100, 100));
+  ASSERT_EQ(readImage(p).size(), cv::Size(100, 100));
+  const cv::Mat bigger = pattern(180, 240);
+  writeImage(p, bigger);
+  const cv::Mat r = readImage(p);
+  ASSERT_EQ(r.size(), cv::Size(180, 240));
+  EXPECT_EQ(cv::norm(r, bigger, cv::NORM_INF), 0.0);
+  const cv::Mat grey(50, 30, CV_8UC1, cv::Scalar(9));
+  writeImage(p, grey);
+  const cv::Mat g = readImage(p);
+  ASSERT_EQ(g.type(), CV_8UC1);
+  EXPECT_EQ(g.size(), cv::Size(30, 50));
+  EXPECT_EQ(g.at<uchar>(40, 20), 9);
+}
+
 TEST(Image, MaskThresholds) {
   detail::TempDir d;
   cv::Mat m(3, 3, CV_8UC1);
