@@ -13,6 +13,7 @@
 #include <opencv2/imgproc.hpp>
 #include <random>
 
+#include "hairgraph/face_detector.h"
 #include "hairgraph/node.h"
 
 namespace hairgraph {
@@ -36,12 +37,6 @@ const dlib::shape_predictor& shapePredictor(const std::string& path) {
     throw Error(path + ": the shape model has " + std::to_string(sp->num_parts()) +
                 " parts, 68 are needed");
   return *models.emplace(path, std::move(sp)).first->second;
-}
-
-/// The HOG detector is not const-callable: one per thread.
-dlib::frontal_face_detector& faceDetector() {
-  thread_local dlib::frontal_face_detector d = dlib::get_frontal_face_detector();
-  return d;
 }
 
 using Points = std::vector<Eigen::Vector2d>;
@@ -127,7 +122,7 @@ std::optional<LandmarkResult> detectLandmarks(const cv::Mat& image, const Landma
     if (f != 1.0) cv::resize(grey, g, cv::Size(), f, f, cv::INTER_LINEAR);
     dlib::cv_image<unsigned char> img(g);
     std::vector<dlib::rect_detection> faces;
-    faceDetector()(img, faces);
+    threadFaceDetector()(img, faces);
     // The most confident face: false positives on clothes can be larger than the face.
     for (const auto& r : faces)
       if (r.detection_confidence > best_score)

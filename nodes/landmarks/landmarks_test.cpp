@@ -8,7 +8,10 @@
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <sstream>
+#include <thread>
 
+#include "hairgraph/face_detector.h"
 #include "hairgraph/node.h"
 
 using namespace hairgraph;
@@ -92,4 +95,20 @@ TEST(Landmarks, BadModelFile) {
   LandmarkOptions opt;
   opt.model = "/nonexistent/model.dat";
   EXPECT_THROW(detectLandmarks(cv::Mat(64, 64, CV_8UC3, cv::Scalar(0, 0, 0)), opt), Error);
+}
+
+// The detector the build decoded once (face_detector.h) is dlib's model, bit for bit, and
+// every thread gets its own copy of it.
+TEST(FaceDetector, BuildCopyIsDlibsModel) {
+  ASSERT_TRUE(std::filesystem::exists(faceDetectorDataPath()))
+      << faceDetectorDataPath() << " is missing: the build target hairgraph_face_detector_data "
+      << "writes it";
+  std::ostringstream mine, dlibs;
+  dlib::serialize(threadFaceDetector(), mine);
+  dlib::serialize(dlib::get_frontal_face_detector(), dlibs);
+  EXPECT_GT(threadFaceDetector().num_detectors(), 0u);
+  EXPECT_EQ(mine.str(), dlibs.str());
+  const dlib::frontal_face_detector* other = nullptr;
+  std::thread([&] { other = &threadFaceDetector(); }).join();
+  EXPECT_NE(other, &threadFaceDetector());
 }

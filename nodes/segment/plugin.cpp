@@ -114,6 +114,7 @@ void run(NodeContext& ctx) {
     opt.view = view;
     opt.iterations = int(p.getInt("iterations"));
     opt.auto_guess = p.getBool("auto_guess");
+    opt.find_face = !ctx.view() || faceMayShow(ctx.view()->azimuth_deg);
     ctx.progress(0.2, "GrabCut");
     SegmentResult r = segmentHair(photo, labels, opt);
     warnings = r.warnings;
@@ -131,7 +132,7 @@ void run(NodeContext& ctx) {
   ctx.progress(1.0);
 }
 
-const NodeDescriptor kDescriptor{kAbiVersion, "segment", 3, &spec, &run};
+const NodeDescriptor kDescriptor{kAbiVersion, "segment", 4, &spec, &run};
 
 }  // namespace
 

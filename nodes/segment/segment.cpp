@@ -10,6 +10,7 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
+#include "hairgraph/face_detector.h"
 #include "hairgraph/node.h"
 
 namespace hairgraph {
@@ -26,12 +27,6 @@ constexpr int kCoveragePasses = 2;
 /// Detail energy (mean |grey - blur|) that skin and plain clothes stay under.
 constexpr double kMaxSmoothDetail = 2.0;
 
-/// dlib's detector is not const-callable; one per thread, built once (it deserialises ~0.1 s).
-dlib::frontal_face_detector& faceDetector() {
-  thread_local dlib::frontal_face_detector detector = dlib::get_frontal_face_detector();
-  return detector;
-}
-
 /// Largest detected face (image coordinates), or an empty rect. Retries on a 2x image when
 /// the face is small.
 cv::Rect detectFace(const cv::Mat& bgr) {
@@ -40,7 +35,7 @@ cv::Rect detectFace(const cv::Mat& bgr) {
   // The most confident face: false positives on clothes can be larger than the face.
   auto best = [](dlib::cv_image<unsigned char>& img, double f) {
     std::vector<dlib::rect_detection> faces;
-    faceDetector()(img, faces);
+    threadFaceDetector()(img, faces);
     cv::Rect r;
     double score = -1e30;
     for (const auto& d : faces) {
@@ -502,7 +497,13 @@ cv::Mat scaleToHeight(const cv::Mat& img, int height) {
   return out;
 }
 
-cv::Mat autoTrimap(const cv::Mat& bgr, bool* face_found, cv::Rect* face_out, cv::Mat* support) {
+bool faceMayShow(double azimuth_deg) {
+  const double a = std::remainder(azimuth_deg, 360.0);  // (-180, 180]
+  return std::abs(a) <= 90.0 + 1e-9;
+}
+
+cv::Mat autoTrimap(const cv::Mat& bgr, bool* face_found, cv::Rect* face_out, cv::Mat* support,
+                   bool find_face) {
   const int W = bgr.cols, H = bgr.rows;
   const cv::Mat lab = toLab(bgr);
   cv::Mat trimap(bgr.size(), CV_8U, cv::Scalar(cv::GC_PR_BGD));
@@ -578,7 +579,7 @@ cv::Mat autoTrimap(const cv::Mat& bgr, bool* face_found, cv::Rect* face_out, cv:
   textured = removeSpecks(textured, int(0.0005 * W * H));
 
   // 3. Face: its core is definitely not hair; far below and beside it are shoulders/clothes.
-  const cv::Rect face = detectFace(bgr);
+  const cv::Rect face = find_face ? detectFace(bgr) : cv::Rect();
   if (face_found) *face_found = !face.empty();
   if (face_out) *face_out = face;
 
@@ -633,7 +634,7 @@ SegmentResult segmentHair(const cv::Mat& bgr, const StrokeLabels& labels,
   SegmentResult res;
   cv::Mat trimap, support;
   if (options.auto_guess) {
-    trimap = autoTrimap(bgr, &res.face_found, &res.face, &support);
+    trimap = autoTrimap(bgr, &res.face_found, &res.face, &support, options.find_face);
   } else {
     trimap = cv::Mat(bgr.size(), CV_8U, cv::Scalar(cv::GC_PR_BGD));
   }

@@ -63,6 +63,10 @@ struct SegmentOptions {
   int iterations = 5;           ///< GrabCut iterations
   bool auto_guess = true;       ///< automatic first guess where strokes leave pixels open
   bool shapes_definite = true;  ///< filled shapes are definite (else probable) labels
+  /// Look for the face in the automatic guess. Off for views that see the back of the head,
+  /// where a frontal-face detector can only find false faces (and spends 5x its time on a
+  /// 2x retry).
+  bool find_face = true;
 };
 
 struct SegmentResult {
@@ -77,7 +81,10 @@ struct SegmentResult {
 /// the detected face's skin as not hair, the head region above/around it as probable hair.
 /// `support` (optional) receives where the image is textured enough to be hair.
 cv::Mat autoTrimap(const cv::Mat& bgr, bool* face_found = nullptr, cv::Rect* face = nullptr,
-                   cv::Mat* support = nullptr);
+                   cv::Mat* support = nullptr, bool find_face = true);
+
+/// Whether a face can show in a view at this azimuth (degrees): within 90 deg of the front.
+bool faceMayShow(double azimuth_deg);
 
 /// Segments hair in an 8-bit BGR photo (working size). `labels` may be empty (no strokes).
 SegmentResult segmentHair(const cv::Mat& bgr, const StrokeLabels& labels,

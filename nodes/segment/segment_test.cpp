@@ -302,3 +302,9 @@ TEST(Segment, SyntheticCaptureAgainstTruth) {
   EXPECT_GE(sum_a / n, 0.93);
   EXPECT_GE(sum_s / n, 0.94);
 }
+
+// The face detector runs only where a face can show: the front half of the circle.
+TEST(Segment, FaceDetectorOnlyOnViewsThatSeeTheFace) {
+  for (double a : {0.0, 45.0, 90.0, 270.0, 315.0, -45.0, 360.0}) EXPECT_TRUE(faceMayShow(a)) << a;
+  for (double a : {135.0, 180.0, 225.0, -180.0, 540.0}) EXPECT_FALSE(faceMayShow(a)) << a;
+}
