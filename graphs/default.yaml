@@ -48,10 +48,6 @@ nodes:
     type: hull
     inputs:
       masks: segment.mask
-    # trace's depth test (ours, node default depth_max 10) ends tails that turn into the solid
-    # core the hull gets below the head (long 28 -> 1 guides > 2 cm out of the true hair, wavy
-    # 26 -> 5, no style's F1 lower; nodes/trace/README.md). The masks feed the optional mask
-    # test (mask_views, off: it costs short and wavy 0.04 F1).
     # The paper keeps a voxel seen as hair in more than 3 of 8 views. Opposite orthographic
     # views share one silhouette, so that is 2 of 4 directions and the hull bulges into a
     # star 3x the hair's volume; strands then run out into the bulges. More than 5 of 8
@@ -62,10 +58,6 @@ nodes:
     inputs:
       orient: orient2d.orient
       masks: segment.mask
-    # trace's depth test (ours, node default depth_max 10) ends tails that turn into the solid
-    # core the hull gets below the head (long 28 -> 1 guides > 2 cm out of the true hair, wavy
-    # 26 -> 5, no style's F1 lower; nodes/trace/README.md). The masks feed the optional mask
-    # test (mask_views, off: it costs short and wavy 0.04 F1).
       grid: hull.grid
   diffuse:
     type: diffuse
@@ -79,10 +71,12 @@ nodes:
       grid: diffuse.grid
       growth: pose.growth
       masks: segment.mask
-    # trace's depth test (ours, node default depth_max 10) ends tails that turn into the solid
-    # core the hull gets below the head (long 28 -> 1 guides > 2 cm out of the true hair, wavy
-    # 26 -> 5, no style's F1 lower; nodes/trace/README.md). The masks feed the optional mask
-    # test (mask_views, off: it costs short and wavy 0.04 F1).
+      head: pose.head
+    # Two tests of ours (node defaults; nodes/trace/README.md): depth_max 10 ends tails that
+    # turn into the solid core the hull gets below the head; the mask test (mask_views 2,
+    # mask_margin 2) ends strands seen off the hair in two views, the head's silhouette
+    # counting as hair. Guides > 2 cm out of the true hair (5000 true strands) short 2 -> 0,
+    # long 28 -> 0, wavy 26 -> 3, curly 35 -> 18; F1 @5 mm short 0.665 -> 0.691, others +-0.01.
   trim:
     type: trim
     inputs:

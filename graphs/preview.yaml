@@ -72,6 +72,8 @@ nodes:
     inputs:
       grid: diffuse.grid
       growth: pose.growth
+      masks: segment.mask
+      head: pose.head
   trim:
     type: trim
     inputs:

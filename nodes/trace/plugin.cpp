@@ -24,12 +24,14 @@ const NodeSpec& spec() {
         "Tracks one guide strand from every growth-mesh vertex (in vertex order) through the 3D "
         "orientation field by the paper's rules 1-7 (section 3.3.1), then smooths it (Iben et al. "
         "2013). Output in the world frame.";
-    n.inputs = {
-        inputPort("grid", port::kGrid, "orientation field: 'orientation' (Vec3f), 'hull'"),
-        inputPort("growth", port::kMesh, "posed growth mesh (world frame), vertex normals"),
-        optionalListInput("masks", port::kMask,
-                          "hair mask of every view, for the mask test (mask_views)"),
-        optionalInput("cameras", port::kCameras, "view cameras (default: nominal cameras)")};
+    n.inputs = {inputPort("grid", port::kGrid, "orientation field: 'orientation' (Vec3f), 'hull'"),
+                inputPort("growth", port::kMesh, "posed growth mesh (world frame), vertex normals"),
+                optionalListInput("masks", port::kMask,
+                                  "hair mask of every view, for the mask test (mask_views)"),
+                optionalInput("cameras", port::kCameras, "view cameras (default: nominal cameras)"),
+                optionalInput("head", port::kMesh,
+                              "posed head (world frame): for the mask test, views that see a point "
+                              "through the head say nothing about it")};
     n.outputs = {outputPort("strands", port::kStrands,
                             "one strand per growth-mesh vertex, root first, world frame", ".hgs")};
     n.params = {
@@ -46,7 +48,7 @@ const NodeSpec& spec() {
                   "safeguard: longest strand (voxels)"),
         boolParam("head_is_outside", "true",
                   "re-entering 'inside_head' voxels counts as leaving the hull"),
-        paramSpec("mask_views", ParamType::Int, "0", 0, 64,
+        paramSpec("mask_views", ParamType::Int, "2", 0, 64,
                   "mask test: a strand stops before a point more than mask_margin off the hair "
                   "in this many views' masks (0 = off)"),
         paramSpec("mask_margin", ParamType::Float, "2", 0, 1000,
@@ -87,10 +89,13 @@ void run(NodeContext& ctx) {
   ctx.progress(0.1, "tracing " + std::to_string(roots.size()) + " strands");
 
   MaskSet masks;
-  if (tp.mask_views > 0 && ctx.hasInput("masks"))
-    for (const ViewMask& v : readViewMasks(ctx, "trace")) masks.add(v.camera, v.mask);
-  else if (tp.mask_views > 0)
-    ctx.warn("mask_views > 0 but no masks are connected: the mask test is off");
+  if (tp.mask_views > 0 && ctx.hasInput("masks")) {
+    TriMesh head;
+    if (ctx.hasInput("head")) head = readMesh(ctx.input("head"));
+    const bool with_head = head.n_faces() > 0;
+    for (const ViewMask& v : readViewMasks(ctx, "trace"))
+      masks.add(v.camera, v.mask, with_head ? &head : nullptr);
+  }
 
   const OrientationField field(grids, tp.depth_max > 0);
   TraceStats st;
@@ -124,6 +129,6 @@ void run(NodeContext& ctx) {
 }  // namespace
 
 HAIRGRAPH_NODE_ENTRY {
-  static const NodeDescriptor d{kAbiVersion, "trace", 3, &spec, &run};
+  static const NodeDescriptor d{kAbiVersion, "trace", 4, &spec, &run};
   return &d;
 }

@@ -89,14 +89,29 @@ bool OrientationField::insideHead(const Eigen::Vector3d& p_world) const {
   return head_[idx] > 0.5f;
 }
 
-void MaskSet::add(const Camera& camera, const cv::Mat& mask) {
+void MaskSet::add(const Camera& camera, const cv::Mat& mask, const TriMesh* head) {
   if (mask.empty() || mask.type() != CV_8UC1)
     throw Error("trace: a mask must be 8-bit, one channel");
   View v;
   v.camera = camera;
   // distanceTransform measures each non-zero pixel's distance to the nearest zero: feed it
   // the not-hair pixels so that the result is the distance to the hair.
-  const cv::Mat not_hair = mask == 0;
+  cv::Mat not_hair = mask == 0;
+  if (head) {
+    cv::Point tri[3];
+    for (auto fh : head->faces()) {
+      int c = 0;
+      for (auto vh : head->fv_range(fh)) {
+        if (c == 3) break;
+        const auto& q = head->point(vh);
+        const Eigen::Vector2d px = camera.project(Eigen::Vector3d(q[0], q[1], q[2]));
+        // fillConvexPoly with 4 fractional bits: pixel centres at integer + 0.5.
+        tri[c++] =
+            cv::Point(int(std::lround((px.x() - 0.5) * 16)), int(std::lround((px.y() - 0.5) * 16)));
+      }
+      if (c == 3) cv::fillConvexPoly(not_hair, tri, 3, cv::Scalar(0), cv::LINE_8, 4);
+    }
+  }
   if (cv::countNonZero(not_hair) == int(mask.total()))
     v.dist = cv::Mat(mask.size(), CV_32F, cv::Scalar(std::numeric_limits<float>::infinity()));
   else

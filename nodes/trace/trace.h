@@ -10,6 +10,7 @@
 
 #include "hairgraph/camera.h"
 #include "hairgraph/grid.h"
+#include "hairgraph/mesh.h"
 #include "hairgraph/strands.h"
 
 namespace hairgraph {
@@ -97,8 +98,10 @@ class OrientationField {
 /// by that view: a conservative test, stricter than the hull's vote where it applies.
 class MaskSet {
  public:
-  /// `mask` CV_8UC1, hair > 0, of the size of the camera's image.
-  void add(const Camera& camera, const cv::Mat& mask);
+  /// `mask` CV_8UC1, hair > 0, of the size of the camera's image. With `head` (a mesh in
+  /// the world frame), pixels the head covers count as hair too: the masks are of visible
+  /// hair, so a view says nothing about points it sees through the head or neck.
+  void add(const Camera& camera, const cv::Mat& mask, const TriMesh* head = nullptr);
   size_t size() const { return views_.size(); }
   bool empty() const { return views_.empty(); }
   /// Number of views in which p projects more than `margin` (world units) from the nearest

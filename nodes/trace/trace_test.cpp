@@ -361,3 +361,26 @@ TEST(TraceMasks, StrandLeavingAKnownMaskStops) {
   traceStrand(f, root, normal, p, out, nullptr, &masks);
   EXPECT_GT(out.back().x(), 19);
 }
+
+TEST(TraceMasks, ViewsSeeingThroughTheHeadSayNothing) {
+  // The front view's not-hair at x >= 10 is a head in front of the hair there (a square
+  // facing the camera, x 10..30, y -30..30 in world = pixel units): with the head given, a
+  // point behind it is not off that view's hair; beyond the head (x > 30) it is again.
+  cv::Mat front(100, 100, CV_8UC1, cv::Scalar(0));
+  front(cv::Rect(0, 0, 60, 100)).setTo(255);
+  TriMesh head;
+  const auto a = head.add_vertex(TriMesh::Point(10, -30, 5));
+  const auto b = head.add_vertex(TriMesh::Point(30, -30, 5));
+  const auto c = head.add_vertex(TriMesh::Point(30, 30, 5));
+  const auto d = head.add_vertex(TriMesh::Point(10, 30, 5));
+  head.add_face(a, b, c);
+  head.add_face(a, c, d);
+  MaskSet plain, with_head;
+  plain.add(Camera::nominal("000", 0, 100, 100), front);
+  with_head.add(Camera::nominal("000", 0, 100, 100), front, &head);
+  EXPECT_EQ(plain.viewsOff({20, 0, 0}, 2), 1);
+  EXPECT_EQ(with_head.viewsOff({20, 0, 0}, 2), 0);
+  EXPECT_EQ(with_head.viewsOff({31.5, 0, 0}, 0.5), 1);  // pixel 81, 2 px past the head
+  EXPECT_EQ(with_head.viewsOff({31.5, 0, 0}, 2), 0);
+  EXPECT_EQ(with_head.viewsOff({20, 40, 0}, 2), 1);  // above the head: off the hair
+}

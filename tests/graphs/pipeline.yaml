@@ -33,7 +33,8 @@ nodes:
     inputs: { grid: orient3d.grid, growth: pose.growth, head: pose.head }
   trace:
     type: trace
-    inputs: { grid: diffuse.grid, growth: pose.growth }
+    inputs: { grid: diffuse.grid, growth: pose.growth, masks: segment.mask, cameras: pose.cameras,
+              head: pose.head }
   trim:
     type: trim
     inputs: { strands: trace.strands }
