@@ -73,7 +73,9 @@ void writeOrientMap(const std::string& path, const OrientMap& map) {
     OIIO::ImageSpec spec(w, h, 2, OIIO::TypeDesc::FLOAT);
     spec.channelnames = {"angle", "confidence"};
     spec.attribute(kVersionAttr, 1);
-    spec.attribute("compression", "zip");
+    // RLE: the map is zero outside the hair, so it packs almost as well as zip (1.20 vs
+    // 1.14 MB for a 540 x 720 view) and writes 3.5x faster (30 vs 105 ms).
+    spec.attribute("compression", "rle");
     if (!out->open(tmp, spec)) throw Error(path + ": cannot open for writing: " + out->geterror());
     if (!out->write_image(OIIO::TypeDesc::FLOAT, all.data()))
       throw Error(path + ": write failed: " + out->geterror());

@@ -4,5 +4,5 @@ hairgraph_add_node(NAME landmarks
                    PLUGIN plugin.cpp
                    TESTS landmarks_test.cpp
                    LIBS dlib::dlib)
-add_dependencies(hairgraph_node_landmarks hairgraph_face_detector_data)  # loads the decoded detector
-add_dependencies(landmarks_test hairgraph_face_detector_data)
+add_dependencies(hairgraph_node_landmarks hairgraph_dlib_models)  # loads the decoded detector
+add_dependencies(landmarks_test hairgraph_dlib_models)

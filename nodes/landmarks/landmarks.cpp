@@ -13,7 +13,7 @@
 #include <opencv2/imgproc.hpp>
 #include <random>
 
-#include "hairgraph/face_detector.h"
+#include "hairgraph/dlib_models.h"
 #include "hairgraph/node.h"
 
 namespace hairgraph {
@@ -28,7 +28,7 @@ const dlib::shape_predictor& shapePredictor(const std::string& path) {
   if (it != models.end()) return *it->second;
   auto sp = std::make_unique<dlib::shape_predictor>();
   try {
-    dlib::deserialize(path) >> *sp;
+    loadShapeModel(path, sp.get());  // the build's fast copy, or dlib's file
   } catch (const std::exception& e) {
     throw Error("cannot read the 68-landmark model " + path + " (" + e.what() +
                 "); install Debian's libdlib-data or set the 'model' parameter");

@@ -6,12 +6,13 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 #include <thread>
 
-#include "hairgraph/face_detector.h"
+#include "hairgraph/dlib_models.h"
 #include "hairgraph/node.h"
 
 using namespace hairgraph;
@@ -97,11 +98,11 @@ TEST(Landmarks, BadModelFile) {
   EXPECT_THROW(detectLandmarks(cv::Mat(64, 64, CV_8UC3, cv::Scalar(0, 0, 0)), opt), Error);
 }
 
-// The detector the build decoded once (face_detector.h) is dlib's model, bit for bit, and
+// The detector the build decoded once (dlib_models.h) is dlib's model, bit for bit, and
 // every thread gets its own copy of it.
 TEST(FaceDetector, BuildCopyIsDlibsModel) {
   ASSERT_TRUE(std::filesystem::exists(faceDetectorDataPath()))
-      << faceDetectorDataPath() << " is missing: the build target hairgraph_face_detector_data "
+      << faceDetectorDataPath() << " is missing: the build target hairgraph_dlib_models "
       << "writes it";
   std::ostringstream mine, dlibs;
   dlib::serialize(threadFaceDetector(), mine);
@@ -111,4 +112,36 @@ TEST(FaceDetector, BuildCopyIsDlibsModel) {
   const dlib::frontal_face_detector* other = nullptr;
   std::thread([&] { other = &threadFaceDetector(); }).join();
   EXPECT_NE(other, &threadFaceDetector());
+}
+
+// The build's fast copy of the shape predictor (dlib_models.h) gives dlib's model bit for bit,
+// and a damaged copy is refused (the model then loads the slow way).
+TEST(ShapeModel, FastCopyIsDlibsModel) {
+  const std::string model = kDefaultShapeModel;
+  if (!std::filesystem::exists(model)) GTEST_SKIP() << "libdlib-data not installed";
+  const std::string fast = fastShapeModelPath(model);
+  ASSERT_TRUE(std::filesystem::exists(fast))
+      << fast << " is missing: the build target hairgraph_dlib_models writes it";
+  dlib::shape_predictor quick, slow;
+  ASSERT_TRUE(detail::readFastShapeModel(fast, model, &quick));
+  dlib::deserialize(model) >> slow;
+  std::ostringstream a, b;
+  dlib::serialize(quick, a);
+  dlib::serialize(slow, b);
+  EXPECT_EQ(a.str().size(), b.str().size());
+  EXPECT_TRUE(a.str() == b.str());
+
+  // Truncated, or made of another file: refused.
+  const std::string dir = ::testing::TempDir();
+  const std::string cut = dir + "/cut.hgsp";
+  {
+    std::ifstream in(fast, std::ios::binary);
+    std::string head(1 << 20, '\0');
+    in.read(head.data(), std::streamsize(head.size()));
+    std::ofstream(cut, std::ios::binary).write(head.data(), std::streamsize(head.size()));
+  }
+  dlib::shape_predictor none;
+  EXPECT_FALSE(detail::readFastShapeModel(cut, model, &none));
+  EXPECT_FALSE(detail::readFastShapeModel(fast, kAstronaut, &none));
+  std::filesystem::remove(cut);
 }

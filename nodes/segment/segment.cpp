@@ -10,7 +10,7 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
-#include "hairgraph/face_detector.h"
+#include "hairgraph/dlib_models.h"
 #include "hairgraph/node.h"
 
 namespace hairgraph {
