@@ -20,7 +20,9 @@
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
+#include <tuple>
 
+#include "hairgraph/capture.h"
 #include "hairgraph/fs.h"
 
 namespace fs = std::filesystem;
@@ -205,14 +207,19 @@ FileLock::~FileLock() {
   if (fd_ >= 0) ::close(fd_);  // closing releases the flock
 }
 
-Cache::Cache(const std::string& dir) {
+Cache::Cache(const std::string& dir, bool create) {
   std::error_code ec;
-  fs::path p = fs::absolute(dir, ec);
+  dir_ = fs::absolute(dir, ec).lexically_normal().string();
+  if (create) createFolders();
+}
+
+void Cache::createFolders() const {
+  std::error_code ec;
   for (const char* sub : {"entries", "tmp", "last", "locks"}) {
-    fs::create_directories(p / sub, ec);
-    if (ec) throw Error("cannot create cache folder " + (p / sub).string() + ": " + ec.message());
+    fs::path p = fs::path(dir_) / sub;
+    fs::create_directories(p, ec);
+    if (ec) throw Error("cannot create cache folder " + p.string() + ": " + ec.message());
   }
-  dir_ = p.lexically_normal().string();
 }
 
 std::unique_ptr<FileLock> Cache::lockCache(bool exclusive) const {
@@ -299,39 +306,64 @@ void Cache::loadMemo() {
   memo_loaded_ = true;
   try {
     json j = json::parse(readFile(dir_ + "/hashmemo.json"));
-    for (const auto& [path, m] : j.items())
-      memo_[path] = {m.at(0).get<unsigned long long>(), m.at(1).get<unsigned long long>(),
-                     m.at(2).get<unsigned long long>(), m.at(3).get<std::string>()};
+    for (const auto& [path, m] : j.items()) {
+      Memo e;
+      e.size = m.at(0).get<unsigned long long>();
+      e.mtime_ns = m.at(1).get<unsigned long long>();
+      e.inode = m.at(2).get<unsigned long long>();
+      e.hash = m.at(3).get<std::string>();
+      if (m.size() >= 6) e.width = m.at(4).get<int>(), e.height = m.at(5).get<int>();
+      memo_[path] = e;
+    }
   } catch (const std::exception&) {
     memo_.clear();  // missing or damaged memo: rehash
   }
 }
 
-std::string Cache::hashInput(const std::string& path) {
+Cache::Memo Cache::memoOf(const std::string& path, bool& rememberable) {
   struct stat st {};
   if (::stat(path.c_str(), &st) != 0)
     throw Error("cannot read input file " + path + ": " + std::strerror(errno));
-  unsigned long long mtime =
-      (unsigned long long)st.st_mtim.tv_sec * 1000000000ull + st.st_mtim.tv_nsec;
-  {
-    std::lock_guard<std::mutex> lock(memo_mutex_);
-    loadMemo();
-    auto it = memo_.find(path);
-    if (it != memo_.end() && it->second.size == (unsigned long long)st.st_size &&
-        it->second.mtime_ns == mtime && it->second.inode == (unsigned long long)st.st_ino)
-      return it->second.hash;
-  }
-  std::string h = hashFile(path);
+  Memo now_memo;
+  now_memo.size = (unsigned long long)st.st_size;
+  now_memo.mtime_ns = (unsigned long long)st.st_mtim.tv_sec * 1000000000ull + st.st_mtim.tv_nsec;
+  now_memo.inode = (unsigned long long)st.st_ino;
   // A file changed within the timestamp granularity of its last write could keep its
   // mtime: only remember files that have been quiet for a while.
   auto now = std::chrono::system_clock::now().time_since_epoch();
   unsigned long long now_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(now).count();
-  if (now_ns > mtime + 2000000000ull) {
-    std::lock_guard<std::mutex> lock(memo_mutex_);
-    memo_[path] = {(unsigned long long)st.st_size, mtime, (unsigned long long)st.st_ino, h};
-    memo_dirty_ = true;
-  }
-  return h;
+  rememberable = now_ns > now_memo.mtime_ns + 2000000000ull;
+  std::lock_guard<std::mutex> lock(memo_mutex_);
+  loadMemo();
+  auto it = memo_.find(path);
+  if (it != memo_.end() && it->second.size == now_memo.size &&
+      it->second.mtime_ns == now_memo.mtime_ns && it->second.inode == now_memo.inode)
+    return it->second;
+  return now_memo;
+}
+
+void Cache::remember(const std::string& path, const Memo& m) {
+  std::lock_guard<std::mutex> lock(memo_mutex_);
+  memo_[path] = m;
+  memo_dirty_ = true;
+}
+
+std::string Cache::hashInput(const std::string& path) {
+  bool rememberable = false;
+  Memo m = memoOf(path, rememberable);
+  if (!m.hash.empty()) return m.hash;
+  m.hash = hashFile(path);
+  if (rememberable) remember(path, m);
+  return m.hash;
+}
+
+std::pair<int, int> Cache::photoSize(const std::string& path) {
+  bool rememberable = false;
+  Memo m = memoOf(path, rememberable);
+  if (m.width > 0 && m.height > 0) return {m.width, m.height};
+  std::tie(m.width, m.height) = readPhotoSize(path);
+  if (rememberable) remember(path, m);
+  return {m.width, m.height};
 }
 
 void Cache::saveMemo() {
@@ -342,7 +374,8 @@ void Cache::saveMemo() {
     j = json::parse(readFile(dir_ + "/hashmemo.json"));  // keep other runs' files
   } catch (const std::exception&) {
   }
-  for (const auto& [path, m] : memo_) j[path] = json::array({m.size, m.mtime_ns, m.inode, m.hash});
+  for (const auto& [path, m] : memo_)
+    j[path] = json::array({m.size, m.mtime_ns, m.inode, m.hash, m.width, m.height});
   writeFileAtomic(dir_ + "/hashmemo.json", j.dump() + "\n");
   memo_dirty_ = false;
 }

@@ -1,8 +1,9 @@
 // Capture folders. Only photo headers are read here (size, orientation); decoding is the
-// nodes' business.
+// nodes' business. The header reader (OpenImageIO) lives in hairgraph_core, loaded only when
+// a photo's size is not known yet: the runtime itself stays free of the image libraries.
 #include "hairgraph/capture.h"
 
-#include <OpenImageIO/imageio.h>
+#include <dlfcn.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -52,22 +53,6 @@ bool isPhotoExtension(std::string ext) {
   for (const char* k : known)
     if (ext == k) return true;
   return false;
-}
-
-// Width and height as displayed (EXIF orientations 5..8 swap them).
-std::pair<int, int> photoSize(const std::string& path) {
-  auto in = OIIO::ImageInput::open(path);
-  if (!in) {
-    std::string why = OIIO::geterror();
-    throw Error("cannot read photo " + path + (why.empty() ? "" : ": " + why));
-  }
-  const OIIO::ImageSpec& spec = in->spec();
-  int w = spec.width, h = spec.height;
-  int orientation = spec.get_int_attribute("Orientation", 1);
-  in->close();
-  if (w <= 0 || h <= 0) throw Error("photo " + path + " has no pixels");
-  if (orientation >= 5 && orientation <= 8) std::swap(w, h);
-  return {w, h};
 }
 
 std::string optionalFile(const fs::path& dir, const std::string& name) {
@@ -200,7 +185,31 @@ void scanFolder(Capture& c, const fs::path& dir) {
 
 }  // namespace
 
-Capture Capture::load(const std::string& dir_in) {
+std::pair<int, int> readPhotoSize(const std::string& path) {
+  using Reader = int (*)(const char*, int*, int*, char*, size_t);
+  static Reader reader = [] {
+    // hairgraph_core sits next to this library (build/lib, or the install's lib folder).
+    Dl_info self{};
+    std::string dir = ".";
+    if (dladdr(reinterpret_cast<void*>(&readPhotoSize), &self) && self.dli_fname)
+      dir = fs::path(self.dli_fname).parent_path().string();
+    const std::string lib = dir + "/libhairgraph_core.so";
+    void* handle = dlopen(lib.c_str(), RTLD_LAZY | RTLD_LOCAL);
+    if (!handle) {
+      const char* why = dlerror();
+      throw Error("cannot load " + lib + " to read photo headers: " + (why ? why : "?"));
+    }
+    auto r = reinterpret_cast<Reader>(dlsym(handle, "hairgraph_photo_size"));
+    if (!r) throw Error(lib + " does not export hairgraph_photo_size()");
+    return r;
+  }();
+  int w = 0, h = 0;
+  char why[512] = "";
+  if (!reader(path.c_str(), &w, &h, why, sizeof why)) throw Error(why);
+  return {w, h};
+}
+
+Capture Capture::load(const std::string& dir_in, const PhotoSizeReader& photo_size) {
   std::error_code ec;
   fs::path dir = fs::absolute(dir_in, ec);
   if (!fs::is_directory(dir, ec)) throw Error("capture folder " + dir_in + " does not exist");
@@ -221,7 +230,7 @@ Capture Capture::load(const std::string& dir_in) {
   });
   std::string first;
   for (const auto& v : c.views) {
-    auto [w, h] = photoSize(v.image);
+    auto [w, h] = photo_size(v.image);
     if (first.empty()) {
       c.width = w, c.height = h, first = v.image;
     } else if (w != c.width || h != c.height) {

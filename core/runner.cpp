@@ -175,14 +175,28 @@ struct Loaded {
   Plan plan;
 };
 
-// Graph + capture + plan; throws Error/GraphError.
-Loaded load(const RunOptions& o, PluginRegistry& plugins) {
+// Graph + capture + plan; throws Error/GraphError. Photo sizes and plugin descriptors come
+// through the cache's stat memos, so that a plan of unchanged files loads no image library
+// and no plugin.
+Loaded load(const RunOptions& o, PluginRegistry& plugins, Cache& cache) {
   Loaded l;
   l.graph = GraphFile::parse(o.graph);
   for (const auto& s : o.sets) l.graph.applySet(s);
-  l.capture = Capture::load(o.capture);
+  l.capture =
+      Capture::load(o.capture, [&](const std::string& path) { return cache.photoSize(path); });
+  plugins.useMemo(cache.dir() + "/plugins.json");
   l.plan = buildPlan(l.graph, plugins, l.capture);
   return l;
+}
+
+// Both memos are only speed: a run that cannot save them still succeeded.
+void saveMemos(Cache& cache, PluginRegistry& plugins, std::ostream& log) {
+  try {
+    cache.saveMemo();
+    plugins.saveMemo();
+  } catch (const Error& e) {
+    log << "warning: cannot save the stat memo: " << e.what() << "\n";
+  }
 }
 
 std::string sourceName(const Plan& plan, const InputItem& it) {
@@ -229,10 +243,11 @@ bool isForced(const RunOptions& o, const Instance& inst) {
   return false;
 }
 
+// `hash` is src's content hash, or empty to hash src only if dst has its size.
 void copyIfDifferent(const std::string& src, const std::string& dst, const std::string& hash) {
   std::error_code ec;
   if (fs::is_regular_file(dst, ec) && fs::file_size(dst, ec) == fs::file_size(src, ec) &&
-      hashFile(dst) == hash)
+      hashFile(dst) == (hash.empty() ? hashFile(src) : hash))
     return;
   fs::create_directories(fs::path(dst).parent_path(), ec);
   writeAtomic(dst, [&](const std::string& tmp) {
@@ -240,18 +255,23 @@ void copyIfDifferent(const std::string& src, const std::string& dst, const std::
   });
 }
 
-void copyTree(const fs::path& src, const fs::path& dst) {
-  std::error_code ec;
-  fs::remove_all(dst, ec);
-  bool any = false;
-  for (fs::recursive_directory_iterator it(src, ec), end; !ec && it != end; it.increment(ec)) {
-    if (!it->is_regular_file()) continue;
-    fs::path rel = fs::relative(it->path(), src);
-    fs::create_directories((dst / rel).parent_path());
-    fs::copy_file(it->path(), dst / rel, fs::copy_options::overwrite_existing);
-    any = true;
+// Makes dst hold exactly the files `names` of src: copies only those that differ (a no-op
+// rerun rewrites nothing) and removes the others (pictures of an older result).
+void syncTree(const fs::path& src, const fs::path& dst, const std::vector<std::string>& names) {
+  std::set<fs::path> keep;
+  for (const auto& n : names) {
+    const fs::path from = src / n, to = dst / n;
+    std::error_code ec;
+    if (!fs::is_regular_file(from, ec)) continue;
+    keep.insert(to.lexically_normal());
+    copyIfDifferent(from.string(), to.string(), "");
   }
-  (void)any;
+  std::error_code ec;
+  std::vector<fs::path> stale;
+  for (fs::recursive_directory_iterator it(dst, ec), end; !ec && it != end; it.increment(ec))
+    if (!it->is_directory(ec) && !keep.count(it->path().lexically_normal()))
+      stale.push_back(it->path());
+  for (const auto& p : stale) fs::remove(p, ec);
 }
 
 void printSummary(const RunResult& r, std::ostream& log) {
@@ -301,7 +321,8 @@ RunResult runGraph(const RunOptions& o, std::ostream& log) {
   Loaded l;
   std::unique_ptr<Cache> cache;
   try {
-    l = load(o, plugins);
+    cache = std::make_unique<Cache>(o.cache, false);
+    l = load(o, plugins, *cache);
     for (const auto& [flag, names] : {std::pair{"--force", &o.force}, std::pair{"--only", &o.only}})
       for (const auto& f : *names) {
         bool known = std::any_of(l.plan.instances.begin(), l.plan.instances.end(),
@@ -309,7 +330,7 @@ RunResult runGraph(const RunOptions& o, std::ostream& log) {
         if (!known)
           throw Error(std::string(flag) + " " + f + ": no such node or instance in " + o.graph);
       }
-    cache = std::make_unique<Cache>(o.cache);
+    cache->createFolders();
   } catch (const Error& e) {
     log << (dynamic_cast<const GraphError*>(&e) ? "" : "error: ") << e.what() << "\n";
     result.exit_code = 2;
@@ -387,7 +408,7 @@ RunResult runGraph(const RunOptions& o, std::ostream& log) {
           }
         }
         Context ctx(inst, plan.views, tmp, std::move(inputs), progress);
-        inst.plugin->descriptor->run(ctx);
+        inst.plugin->run()(ctx);
         Manifest m;
         m.key = res.key;
         m.id = inst.id;
@@ -454,11 +475,7 @@ RunResult runGraph(const RunOptions& o, std::ostream& log) {
     tg.wait();
   });
   progress.close();
-  try {
-    cache->saveMemo();
-  } catch (const Error& e) {
-    log << "warning: cannot save the hash memo: " << e.what() << "\n";
-  }
+  saveMemos(*cache, plugins, log);
 
   if (!failed) {
     try {
@@ -471,8 +488,8 @@ RunResult runGraph(const RunOptions& o, std::ostream& log) {
       }
       for (size_t i = 0; i < n; ++i)
         if (done[i] && !done[i]->pictures.empty())
-          copyTree(cache->entryDir(done[i]->key) + "/pictures",
-                   fs::path(o.out) / "pictures" / plan.instances[i].id);
+          syncTree(cache->entryDir(done[i]->key) + "/pictures",
+                   fs::path(o.out) / "pictures" / plan.instances[i].id, done[i]->pictures);
     } catch (const std::exception& e) {
       log << "error: cannot write the products into " << o.out << ": " << e.what() << "\n";
       result.exit_code = 1;
@@ -500,8 +517,8 @@ int explainGraph(const RunOptions& o, std::ostream& out) {
   Loaded l;
   std::unique_ptr<Cache> cache;
   try {
-    l = load(o, plugins);
     cache = std::make_unique<Cache>(o.cache);
+    l = load(o, plugins, *cache);
   } catch (const Error& e) {
     out << (dynamic_cast<const GraphError*>(&e) ? "" : "error: ") << e.what() << "\n";
     return 2;
@@ -552,6 +569,7 @@ int explainGraph(const RunOptions& o, std::ostream& out) {
     out << "error: " << e.what() << "\n";
     return 2;
   }
+  saveMemos(*cache, plugins, out);
   out << would_run << " of " << plan.instances.size() << " instances would run\n";
   return 0;
 }

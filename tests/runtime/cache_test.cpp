@@ -151,6 +151,63 @@ TEST(CacheMemo, HashesByContentNotByPath) {
   EXPECT_EQ(c.hashInput(d / "a.txt"), hashBytes("other bytes"));
 }
 
+// A file rewritten in the same timestamp tick keeps its size and mtime: only files quiet for
+// more than 2 s are remembered, the others are hashed again.
+TEST(CacheMemo, AFreshlyWrittenFileIsHashedAgainEvenWithTheSameStat) {
+  TempDir d;
+  Cache c(d / "cache");
+  const std::string f = d / "a.txt";
+  writeText(f, "first bytes");
+  const auto mtime = fs::last_write_time(f);
+  EXPECT_EQ(c.hashInput(f), hashBytes("first bytes"));
+  writeText(f, "other bytes");  // same size, same inode
+  fs::last_write_time(f, mtime);
+  EXPECT_EQ(c.hashInput(f), hashBytes("other bytes"));
+  c.saveMemo();
+  Cache again(d / "cache");
+  EXPECT_EQ(again.hashInput(f), hashBytes("other bytes"));
+}
+
+TEST(CacheMemo, RemembersQuietFilesUntilTheirStatChanges) {
+  TempDir d;
+  const std::string f = d / "a.txt";
+  writeText(f, "first bytes");
+  ageFile(f, 10);
+  {
+    Cache c(d / "cache");
+    EXPECT_EQ(c.hashInput(f), hashBytes("first bytes"));
+    c.saveMemo();
+  }
+  ASSERT_TRUE(fs::is_regular_file(d / "cache/hashmemo.json"));
+  writeText(f, "other bytes");  // same size, new mtime
+  ageFile(f, 5);
+  Cache c(d / "cache");
+  EXPECT_EQ(c.hashInput(f), hashBytes("other bytes"));
+}
+
+TEST(CacheMemo, PhotoSizesAreRememberedAndFollowTheFile) {
+  TempDir d;
+  const std::string f = d / "000.png";
+  writeGrey(f, 16, 8, [](int x, int) { return x; });
+  ageFile(f);
+  {
+    Cache c(d / "cache");
+    EXPECT_EQ(c.photoSize(f), std::make_pair(16, 8));
+    EXPECT_EQ(c.hashInput(f), hashFile(f));
+    c.saveMemo();
+  }
+  {
+    Cache c(d / "cache");
+    EXPECT_EQ(c.photoSize(f), std::make_pair(16, 8));
+  }
+  writeGrey(f, 20, 10, [](int x, int) { return x; });
+  Cache c(d / "cache");
+  EXPECT_EQ(c.photoSize(f), std::make_pair(20, 10));
+  EXPECT_EQ(c.hashInput(f), hashFile(f));
+  writeText(d / "bad.png", "not a picture");
+  EXPECT_THROW(c.photoSize(d / "bad.png"), Error);
+}
+
 }  // namespace
 }  // namespace hairgraph::test
 

@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 
 #include <OpenImageIO/imageio.h>
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -106,6 +107,23 @@ inline std::map<std::string, std::string> reportStatuses(const std::string& path
   for (const auto& n : j.at("nodes"))
     s[n.at("id").get<std::string>()] = n.at("status").get<std::string>();
   return s;
+}
+
+/// Sets a file's mtime `seconds` into the past: older than the stat memos' 2 s of quiet.
+inline void ageFile(const std::string& path, int seconds = 10) {
+  fs::last_write_time(path, fs::file_time_type::clock::now() - std::chrono::seconds(seconds));
+}
+
+/// Copies of the toy plugins in `dir`, aged (so the descriptor memo takes them); returns the
+/// environment putting them on the plugin path.
+inline std::string copyToyPlugins(const std::string& dir) {
+  fs::create_directories(dir);
+  for (const auto& e : fs::directory_iterator(HAIRGRAPH_TOY_PLUGIN_DIR)) {
+    const std::string to = (fs::path(dir) / e.path().filename()).string();
+    fs::copy_file(e.path(), to, fs::copy_options::overwrite_existing);
+    ageFile(to);
+  }
+  return "HAIRGRAPH_PLUGIN_PATH=" + dir + " ";
 }
 
 /// The toy chain: per-view scale -> per-view threshold -> gathering sum.

@@ -64,6 +64,65 @@ TEST_F(RunTest, FirstRunRunsEverythingSecondRunNothing) {
   EXPECT_EQ(readText(dir / "out/total.txt"), expectedTotal());  // products restored from the cache
 }
 
+// Everything cached: the run needs neither a plugin nor the image libraries (the plugins'
+// descriptors and the photos' sizes come from the cache's memos), so it loads none.
+TEST_F(RunTest, ANoOpRunLoadsNoPlugin) {
+  const std::string env = copyToyPlugins(dir / "plugins");
+  for (const auto& f : fs::directory_iterator(dir / "cap")) ageFile(f.path().string());
+  ASSERT_EQ(runCli(args(), env).code, 0);
+  auto r = runCli(args(), "LD_DEBUG=files " + env);
+  ASSERT_EQ(r.code, 0) << r.output;
+  for (const auto& [id, st] : reportStatuses(dir / "report.json")) EXPECT_EQ(st, "cached") << id;
+  EXPECT_EQ(r.output.find("toy_scale.so"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("libhairgraph_core.so"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("libOpenImageIO"), std::string::npos) << r.output;
+  EXPECT_EQ(readText(dir / "out/total.txt"), expectedTotal());
+}
+
+// A plugin rebuilt with another node version reruns its instances, and only as far as the
+// bytes change (toy_scale 2 writes the same images: its dependents stay cached).
+TEST_F(RunTest, ARebuiltPluginRerunsItsNode) {
+  const std::string env = copyToyPlugins(dir / "plugins");
+  ASSERT_EQ(runCli(args(), env).code, 0);
+  ASSERT_EQ(runCli(args(), env).code, 0);
+  EXPECT_TRUE(ran(reportStatuses(dir / "report.json")).empty());
+  const std::string file = dir / "plugins/toy_scale.so";
+  fs::remove(file);
+  fs::copy_file(std::string(HAIRGRAPH_TOY_V2_PLUGIN_DIR) + "/toy_scale.so", file);
+  ageFile(file, 5);
+  auto r = runCli(args(), env);
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_EQ(ran(reportStatuses(dir / "report.json")),
+            (std::set<std::string>{"scale[000]", "scale[090]", "scale[180]", "scale[270]"}));
+  auto e = runCli(
+      "explain " + dir / "g.yaml" + " --capture " + dir / "cap" + " --cache " + dir / "cache", env);
+  EXPECT_NE(e.output.find("0 of 9 instances would run"), std::string::npos) << e.output;
+}
+
+// --out is brought up to date file by file: what already has the right bytes is left alone
+// (same inode, same mtime), what differs is replaced, stale pictures are removed.
+TEST_F(RunTest, ProductsAreRewrittenOnlyWhenTheyDiffer) {
+  run();
+  const std::string kept = dir / "out/pictures/scale[000]/scaled.png";
+  const std::string edited = dir / "out/pictures/scale[090]/scaled.png";
+  const std::string original = readText(edited);
+  ageFile(kept);
+  ageFile(dir / "out/total.txt");
+  const auto kept_time = fs::last_write_time(kept);
+  const auto total_time = fs::last_write_time(dir / "out/total.txt");
+  std::string damaged = original;
+  damaged[damaged.size() / 2] ^= 1;
+  writeText(edited, damaged);
+  writeText(dir / "out/pictures/scale[090]/old.png", "a picture of an older run");
+  auto s = run();
+  EXPECT_TRUE(ran(s).empty());
+  EXPECT_EQ(readText(edited), original);
+  EXPECT_FALSE(fs::exists(dir / "out/pictures/scale[090]/old.png"));
+  EXPECT_EQ(fs::last_write_time(kept), kept_time);
+  EXPECT_EQ(fs::last_write_time(dir / "out/total.txt"), total_time);
+  EXPECT_EQ(readText(dir / "out/total.txt"), expectedTotal());
+}
+
 TEST_F(RunTest, ReportHasTheDocumentedFields) {
   run();
   auto j = nlohmann::json::parse(readText(dir / "report.json"));

@@ -5,6 +5,11 @@
 
 #include "toy_image.h"
 
+// tests/CMakeLists.txt also builds this node as version 2 (tests/plugins_v2): a rebuilt plugin.
+#ifndef TOY_SCALE_VERSION
+#define TOY_SCALE_VERSION 1
+#endif
+
 namespace hairgraph {
 namespace {
 
@@ -37,7 +42,7 @@ void run(NodeContext& ctx) {
   ctx.progress(1.0, "done");
 }
 
-const NodeDescriptor kDescriptor{kAbiVersion, "toy_scale", 1, &spec, &run};
+const NodeDescriptor kDescriptor{kAbiVersion, "toy_scale", TOY_SCALE_VERSION, &spec, &run};
 
 }  // namespace
 }  // namespace hairgraph

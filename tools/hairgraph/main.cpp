@@ -1,16 +1,17 @@
 // hairgraph: run graphs of node plugins, explain what would run, list node types, manage
 // the cache.
+#include <dlfcn.h>
+
 #include <CLI/CLI.hpp>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
 
-#include "eval.h"
+#include "extras.h"
 #include "hairgraph/cache.h"
 #include "hairgraph/fs.h"
 #include "hairgraph/plugin.h"
 #include "hairgraph/runner.h"
-#include "studio.h"
 
 using namespace hairgraph;
 
@@ -107,24 +108,21 @@ int listNodes(const std::string& name) {
   return 0;
 }
 
-// After a successful run on a synthetic capture: score the products against its truth/
-// (the same figures as hairgraph-eval), print the table, keep it as OUT/eval.json.
-int evaluateRun(const RunOptions& opt) {
-  const std::string truth = opt.capture + "/truth";
-  if (!std::filesystem::is_directory(truth)) {
-    std::cerr << "eval: " << opt.capture << " has no truth/ folder (only synthetic captures do); "
-              << "nothing to score\n";
-    return 0;
+// A function of the extras module (extras.h), beside this program's build/lib/hairgraph/.
+template <typename F>
+F extra(const char* name) {
+  std::error_code ec;
+  auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  const std::string lib =
+      (exe.parent_path().parent_path() / "lib" / "hairgraph" / "hairgraph-extras.so").string();
+  void* handle = dlopen(lib.c_str(), RTLD_NOW | RTLD_LOCAL);
+  if (!handle) {
+    const char* why = dlerror();
+    throw Error("cannot load " + lib + ": " + (why ? why : "unknown dlopen error"));
   }
-  eval::Options e;
-  e.truth_dir = truth;
-  e.result_dir = opt.out;
-  const eval::Report r = eval::evaluate(e);
-  std::cout << eval::toTable(r);
-  const std::string json = opt.out + "/eval.json";
-  writeFileAtomic(json, eval::toJson(r));
-  std::cerr << "eval: figures in " << json << "\n";
-  return 0;
+  auto f = reinterpret_cast<F>(dlsym(handle, name));
+  if (!f) throw Error(lib + " does not export " + name + "()");
+  return f;
 }
 
 std::string humanBytes(unsigned long long b) {
@@ -211,21 +209,12 @@ int main(int argc, char** argv) {
     if (*run) {
       if (plain) opt.progress = 0;
       RunResult r = runGraph(opt, std::cerr);
-      if (r.exit_code == 0 && score) return evaluateRun(opt);
+      if (r.exit_code == 0 && score)
+        return extra<decltype(&hairgraph_cli_eval)>("hairgraph_cli_eval")(&opt);
       return r.exit_code;
     }
     if (*explain) return explainGraph(opt, std::cout);
-    if (*studio) {
-      studio::Studio server(studio_opt);
-      int port = server.bind();
-      std::string host = studio_opt.bind.find(':') != std::string::npos
-                             ? "[" + studio_opt.bind + "]"
-                             : studio_opt.bind;
-      std::cout << "studio: serving " << studio_opt.capture << " on http://" << host << ":" << port
-                << "/ (editor) and /capture.html (capture guide); Ctrl+C stops" << std::endl;
-      server.serve();
-      return 0;
-    }
+    if (*studio) return extra<decltype(&hairgraph_cli_studio)>("hairgraph_cli_studio")(&studio_opt);
     if (*nodes) return listNodes(node_name);
     if (*cache) {
       Cache c(cache_dir);

@@ -11,7 +11,8 @@
 /// last/<instance>.key           the key an instance had in the latest run (for explain, gc)
 /// locks/<key>                   flock: one writer per key, concurrent runs wait and reuse
 /// lock                          flock: shared by runs, exclusive for gc and clear
-/// hashmemo.json                 stat memo of input file content hashes
+/// hashmemo.json                 stat memo of input files: content hash, photo size
+/// plugins.json                  stat memo of node plugins' descriptors (plugin.h)
 /// ```
 /// The key hashes the node type, node version, canonical parameter values, the view(s)
 /// and the content hashes of every input (upstream outputs' hashes: early cutoff).
@@ -22,6 +23,7 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "hairgraph/node.h"
@@ -94,8 +96,11 @@ struct CacheUsage {
 
 class Cache {
  public:
-  /// Opens (creating) a cache folder.
-  explicit Cache(const std::string& dir);
+  /// Opens a cache folder, creating it unless `create` is false (a run reads the memos
+  /// before it knows that the graph is valid; it creates the folder then).
+  explicit Cache(const std::string& dir, bool create = true);
+  /// Creates the folder and its subfolders. Throws Error.
+  void createFolders() const;
   const std::string& dir() const { return dir_; }
 
   /// Shared for runs, exclusive for gc/clear.
@@ -119,6 +124,8 @@ class Cache {
 
   /// Content hash of an input file, through the stat memo.
   std::string hashInput(const std::string& path);
+  /// A photo's displayed size (readPhotoSize), through the same stat memo.
+  std::pair<int, int> photoSize(const std::string& path);
   /// Writes the stat memo (merged with what is on disk).
   void saveMemo();
 
@@ -136,15 +143,21 @@ class Cache {
   std::vector<std::string> verify() const;
 
  private:
+  /// What is known of one file's content while its stat stays the same.
   struct Memo {
-    unsigned long long size, mtime_ns, inode;
-    std::string hash;
+    unsigned long long size = 0, mtime_ns = 0, inode = 0;
+    std::string hash;           ///< empty: not hashed yet
+    int width = 0, height = 0;  ///< 0: photo size not read yet
   };
   std::string dir_;
   std::mutex memo_mutex_;
   std::map<std::string, Memo> memo_;
   bool memo_loaded_ = false, memo_dirty_ = false;
   void loadMemo();
+  /// The memo of `path` if its stat still matches, else a fresh one (not yet stored), and
+  /// whether the file has been quiet long enough to be remembered.
+  Memo memoOf(const std::string& path, bool& rememberable);
+  void remember(const std::string& path, const Memo& m);
 };
 
 }  // namespace hairgraph

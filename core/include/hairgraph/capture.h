@@ -14,8 +14,10 @@
 /// ```
 #pragma once
 
+#include <functional>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "hairgraph/node.h"
@@ -33,6 +35,12 @@ struct CaptureView {
   const std::string& file(const std::string& kind) const;
 };
 
+/// Width and height of a photo as displayed (EXIF orientations 5..8 swap them), from its
+/// header. Throws Error naming the file if it cannot be read or has no pixels. Loads
+/// hairgraph_core (OpenImageIO) on first use.
+std::pair<int, int> readPhotoSize(const std::string& path);
+using PhotoSizeReader = std::function<std::pair<int, int>(const std::string&)>;
+
 struct Capture {
   std::string dir;                 ///< absolute
   std::vector<CaptureView> views;  ///< sorted by azimuth
@@ -41,8 +49,9 @@ struct Capture {
   int width = 0, height = 0;       ///< common photo size (EXIF orientation applied)
 
   /// Reads a capture folder. Throws Error for a missing folder, no views, missing or
-  /// duplicate views, unreadable photos and photos of different sizes.
-  static Capture load(const std::string& dir);
+  /// duplicate views, unreadable photos and photos of different sizes. `photo_size` reads a
+  /// photo's size (a run passes the cache's memo of it, Cache::photoSize).
+  static Capture load(const std::string& dir, const PhotoSizeReader& photo_size = readPhotoSize);
   const CaptureView* find(const std::string& view_name) const;
   std::vector<View> viewList() const;
 };
