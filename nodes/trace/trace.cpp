@@ -96,26 +96,58 @@ void MaskSet::add(const Camera& camera, const cv::Mat& mask, const TriMesh* head
   v.camera = camera;
   // distanceTransform measures each non-zero pixel's distance to the nearest zero: feed it
   // the not-hair pixels so that the result is the distance to the hair.
-  cv::Mat not_hair = mask == 0;
-  if (head) {
-    cv::Point tri[3];
-    for (auto fh : head->faces()) {
-      int c = 0;
-      for (auto vh : head->fv_range(fh)) {
-        if (c == 3) break;
-        const auto& q = head->point(vh);
-        const Eigen::Vector2d px = camera.project(Eigen::Vector3d(q[0], q[1], q[2]));
-        // fillConvexPoly with 4 fractional bits: pixel centres at integer + 0.5.
-        tri[c++] =
-            cv::Point(int(std::lround((px.x() - 0.5) * 16)), int(std::lround((px.y() - 0.5) * 16)));
-      }
-      if (c == 3) cv::fillConvexPoly(not_hair, tri, 3, cv::Scalar(0), cv::LINE_8, 4);
-    }
-  }
+  const cv::Mat not_hair = mask == 0;
   if (cv::countNonZero(not_hair) == int(mask.total()))
     v.dist = cv::Mat(mask.size(), CV_32F, cv::Scalar(std::numeric_limits<float>::infinity()));
   else
     cv::distanceTransform(not_hair, v.dist, cv::DIST_L2, cv::DIST_MASK_PRECISE, CV_32F);
+  if (head && head->n_faces() > 0) {
+    // The view's basis from the projection itself (so tilted cameras work too).
+    const Eigen::Vector2d o = camera.project(Eigen::Vector3d::Zero());
+    Eigen::Vector3d r, u;
+    for (int i = 0; i < 3; ++i) {
+      const Eigen::Vector2d e = camera.project(Eigen::Vector3d::Unit(i)) - o;
+      r[i] = e.x() / camera.scale;
+      u[i] = -e.y() / camera.scale;
+    }
+    v.toward = r.cross(u).normalized();
+    // Depth buffer of the head: the largest depth (nearest the camera) at each pixel centre.
+    v.head_depth =
+        cv::Mat(mask.size(), CV_32F, cv::Scalar(-std::numeric_limits<float>::infinity()));
+    for (auto fh : head->faces()) {
+      Eigen::Vector2d q[3];
+      double z[3];
+      int c = 0;
+      for (auto vh : head->fv_range(fh)) {
+        if (c == 3) break;
+        const auto& m = head->point(vh);
+        const Eigen::Vector3d w(m[0], m[1], m[2]);
+        q[c] = camera.project(w);
+        z[c++] = w.dot(v.toward);
+      }
+      if (c < 3) continue;
+      const double area =
+          (q[1] - q[0]).x() * (q[2] - q[0]).y() - (q[1] - q[0]).y() * (q[2] - q[0]).x();
+      if (std::abs(area) < 1e-12) continue;
+      const int c0 = std::max(0, int(std::floor(std::min({q[0].x(), q[1].x(), q[2].x()}))));
+      const int c1 =
+          std::min(mask.cols - 1, int(std::floor(std::max({q[0].x(), q[1].x(), q[2].x()}))));
+      const int r0 = std::max(0, int(std::floor(std::min({q[0].y(), q[1].y(), q[2].y()}))));
+      const int r1 =
+          std::min(mask.rows - 1, int(std::floor(std::max({q[0].y(), q[1].y(), q[2].y()}))));
+      for (int row = r0; row <= r1; ++row)
+        for (int col = c0; col <= c1; ++col) {
+          const Eigen::Vector2d pc(col + 0.5, row + 0.5);
+          auto edge = [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+            return ((b - a).x() * (pc - a).y() - (b - a).y() * (pc - a).x()) / area;
+          };
+          const double w0 = edge(q[1], q[2]), w1 = edge(q[2], q[0]), w2 = edge(q[0], q[1]);
+          if (w0 < -1e-9 || w1 < -1e-9 || w2 < -1e-9) continue;
+          float& d = v.head_depth.at<float>(row, col);
+          d = std::max(d, float(w0 * z[0] + w1 * z[1] + w2 * z[2]));
+        }
+    }
+  }
   views_.push_back(std::move(v));
 }
 
@@ -129,6 +161,9 @@ int MaskSet::viewsOff(const Eigen::Vector3d& p, double margin) const {
       ++off;
       continue;
     }
+    // Behind the head's near surface the view cannot see the point: no evidence.
+    if (!v.head_depth.empty() && p.dot(v.toward) < v.head_depth.at<float>(row, col) - margin)
+      continue;
     if (v.dist.at<float>(row, col) > margin * v.camera.scale) ++off;
   }
   return off;

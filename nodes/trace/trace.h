@@ -99,8 +99,9 @@ class OrientationField {
 class MaskSet {
  public:
   /// `mask` CV_8UC1, hair > 0, of the size of the camera's image. With `head` (a mesh in
-  /// the world frame), pixels the head covers count as hair too: the masks are of visible
-  /// hair, so a view says nothing about points it sees through the head or neck.
+  /// the world frame) the view keeps the head's depth buffer: the masks are of visible
+  /// hair, so a view says nothing about points behind the head's near surface (more than
+  /// the margin), seen through the head or neck.
   void add(const Camera& camera, const cv::Mat& mask, const TriMesh* head = nullptr);
   size_t size() const { return views_.size(); }
   bool empty() const { return views_.empty(); }
@@ -111,7 +112,9 @@ class MaskSet {
  private:
   struct View {
     Camera camera;
-    cv::Mat dist;  ///< CV_32F: pixels to the nearest hair pixel (0 on hair)
+    cv::Mat dist;        ///< CV_32F: pixels to the nearest hair pixel (0 on hair)
+    cv::Mat head_depth;  ///< CV_32F: the head's nearest depth along `toward` (-inf: none)
+    Eigen::Vector3d toward = Eigen::Vector3d::UnitZ();  ///< world direction to the camera
   };
   std::vector<View> views_;
 };

@@ -364,8 +364,9 @@ TEST(TraceMasks, StrandLeavingAKnownMaskStops) {
 
 TEST(TraceMasks, ViewsSeeingThroughTheHeadSayNothing) {
   // The front view's not-hair at x >= 10 is a head in front of the hair there (a square
-  // facing the camera, x 10..30, y -30..30 in world = pixel units): with the head given, a
-  // point behind it is not off that view's hair; beyond the head (x > 30) it is again.
+  // facing the camera at z = 5, x 10..30, y -30..30 in world = pixel units): with the head
+  // given, a point behind it is not off that view's hair; one in front of it, or beside it
+  // (x > 30), is.
   cv::Mat front(100, 100, CV_8UC1, cv::Scalar(0));
   front(cv::Rect(0, 0, 60, 100)).setTo(255);
   TriMesh head;
@@ -380,7 +381,9 @@ TEST(TraceMasks, ViewsSeeingThroughTheHeadSayNothing) {
   with_head.add(Camera::nominal("000", 0, 100, 100), front, &head);
   EXPECT_EQ(plain.viewsOff({20, 0, 0}, 2), 1);
   EXPECT_EQ(with_head.viewsOff({20, 0, 0}, 2), 0);
-  EXPECT_EQ(with_head.viewsOff({31.5, 0, 0}, 0.5), 1);  // pixel 81, 2 px past the head
-  EXPECT_EQ(with_head.viewsOff({31.5, 0, 0}, 2), 0);
-  EXPECT_EQ(with_head.viewsOff({20, 40, 0}, 2), 1);  // above the head: off the hair
+  EXPECT_EQ(with_head.viewsOff({20, 0, 2}, 2), 0);    // 3 behind its surface
+  EXPECT_EQ(with_head.viewsOff({20, 0, 4}, 2), 1);    // within the margin of its surface
+  EXPECT_EQ(with_head.viewsOff({20, 0, 10}, 2), 1);   // in front of the head
+  EXPECT_EQ(with_head.viewsOff({31.5, 0, 0}, 2), 1);  // beside it
+  EXPECT_EQ(with_head.viewsOff({20, 40, 0}, 2), 1);   // above it
 }
