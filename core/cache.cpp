@@ -381,7 +381,12 @@ void Cache::saveMemo() {
 }
 
 void Cache::recordLast(const std::string& id, const std::string& key) const {
-  writeFileAtomic(dir_ + "/last/" + sanitize(id) + ".key", key + "\n" + id + "\n");
+  const std::string path = dir_ + "/last/" + sanitize(id) + ".key", text = key + "\n" + id + "\n";
+  try {
+    if (readFile(path) == text) return;  // a rerun of the same key: nothing to write
+  } catch (const Error&) {
+  }
+  writeFileAtomic(path, text);
 }
 
 std::optional<std::string> Cache::lastKey(const std::string& id) const {

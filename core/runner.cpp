@@ -243,11 +243,15 @@ bool isForced(const RunOptions& o, const Instance& inst) {
   return false;
 }
 
-// `hash` is src's content hash, or empty to hash src only if dst has its size.
-void copyIfDifferent(const std::string& src, const std::string& dst, const std::string& hash) {
+// Products already in --out with the right bytes are left alone (a no-op rerun rewrites
+// nothing). Their hashes, and those of pictures in the cache, come through the stat memo:
+// unchanged files are not read again. `hash` is src's content hash, or empty for the memo's.
+void copyIfDifferent(Cache& cache, const std::string& src, const std::string& dst,
+                     const std::string& hash) {
   std::error_code ec;
   if (fs::is_regular_file(dst, ec) && fs::file_size(dst, ec) == fs::file_size(src, ec) &&
-      hashFile(dst) == (hash.empty() ? hashFile(src) : hash))
+      cache.hashInput(fs::absolute(dst, ec).string()) ==
+          (hash.empty() ? cache.hashInput(src) : hash))
     return;
   fs::create_directories(fs::path(dst).parent_path(), ec);
   writeAtomic(dst, [&](const std::string& tmp) {
@@ -255,16 +259,17 @@ void copyIfDifferent(const std::string& src, const std::string& dst, const std::
   });
 }
 
-// Makes dst hold exactly the files `names` of src: copies only those that differ (a no-op
-// rerun rewrites nothing) and removes the others (pictures of an older result).
-void syncTree(const fs::path& src, const fs::path& dst, const std::vector<std::string>& names) {
+// Makes dst hold exactly the files `names` of src: copies those that differ and removes the
+// others (pictures of an older result).
+void syncTree(Cache& cache, const fs::path& src, const fs::path& dst,
+              const std::vector<std::string>& names) {
   std::set<fs::path> keep;
   for (const auto& n : names) {
     const fs::path from = src / n, to = dst / n;
     std::error_code ec;
     if (!fs::is_regular_file(from, ec)) continue;
     keep.insert(to.lexically_normal());
-    copyIfDifferent(from.string(), to.string(), "");
+    copyIfDifferent(cache, from.string(), to.string(), "");
   }
   std::error_code ec;
   std::vector<fs::path> stale;
@@ -475,7 +480,6 @@ RunResult runGraph(const RunOptions& o, std::ostream& log) {
     tg.wait();
   });
   progress.close();
-  saveMemos(*cache, plugins, log);
 
   if (!failed) {
     try {
@@ -483,18 +487,19 @@ RunResult runGraph(const RunOptions& o, std::ostream& log) {
         if (!done[po.producer]) continue;  // left out by --only
         const Manifest& m = *done[po.producer];
         const OutputRecord& rec = m.outputs.at(po.port);
-        copyIfDifferent(cache->entryDir(m.key) + "/" + rec.file,
+        copyIfDifferent(*cache, cache->entryDir(m.key) + "/" + rec.file,
                         (fs::path(o.out) / po.path).string(), rec.hash);
       }
       for (size_t i = 0; i < n; ++i)
         if (done[i] && !done[i]->pictures.empty())
-          syncTree(cache->entryDir(done[i]->key) + "/pictures",
+          syncTree(*cache, cache->entryDir(done[i]->key) + "/pictures",
                    fs::path(o.out) / "pictures" / plan.instances[i].id, done[i]->pictures);
     } catch (const std::exception& e) {
       log << "error: cannot write the products into " << o.out << ": " << e.what() << "\n";
       result.exit_code = 1;
     }
   }
+  saveMemos(*cache, plugins, log);
   result.total_seconds = since(t0);
   if (failed) result.exit_code = 1;
   printSummary(result, log);

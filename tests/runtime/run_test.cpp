@@ -121,6 +121,13 @@ TEST_F(RunTest, ProductsAreRewrittenOnlyWhenTheyDiffer) {
   EXPECT_EQ(fs::last_write_time(kept), kept_time);
   EXPECT_EQ(fs::last_write_time(dir / "out/total.txt"), total_time);
   EXPECT_EQ(readText(dir / "out/total.txt"), expectedTotal());
+  // Now remembered by the stat memo (quiet for more than 2 s): damaged again with the same
+  // size, it is still seen.
+  ageFile(edited);
+  run();
+  writeText(edited, damaged);
+  run();
+  EXPECT_EQ(readText(edited), original);
 }
 
 TEST_F(RunTest, ReportHasTheDocumentedFields) {
