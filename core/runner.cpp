@@ -75,8 +75,7 @@ class Progress {
   }
   void line(const std::string& text) {
     std::lock_guard<std::mutex> l(m_);
-    if (tty_) out_ << "\r\033[K";
-    out_ << text << "\n";
+    out_ << (tty_ ? "\r\033[K" : "") + text + "\n";  // one write on an unbuffered stream
     redraw();
   }
   void finish(const std::string& id, const std::string& state, const std::string& message,
@@ -85,8 +84,7 @@ class Progress {
     std::lock_guard<std::mutex> l(m_);
     active_.erase(id);
     ++done_;
-    if (tty_) out_ << "\r\033[K";
-    out_ << text << "\n";
+    out_ << (tty_ ? "\r\033[K" : "") + text + "\n";
     redraw();
   }
   void close() {
@@ -279,7 +277,8 @@ void syncTree(Cache& cache, const fs::path& src, const fs::path& dst,
   for (const auto& p : stale) fs::remove(p, ec);
 }
 
-void printSummary(const RunResult& r, std::ostream& log) {
+void printSummary(const RunResult& r, std::ostream& out) {
+  std::ostringstream log;  // written at once: stderr is unbuffered
   size_t w = 8;
   for (const auto& i : r.instances) w = std::max(w, i.id.size());
   log << "\n"
@@ -297,6 +296,7 @@ void printSummary(const RunResult& r, std::ostream& log) {
   log << std::left << ran << " ran, " << cached << " cached";
   if (failed) log << ", " << failed << " failed";
   log << "; total " << fmtSeconds(r.total_seconds) << " s\n";
+  out << log.str() << std::flush;
 }
 
 }  // namespace
