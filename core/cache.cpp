@@ -441,6 +441,21 @@ unsigned long long Cache::gc() {
       fs::remove_all(v, ec);
     }
   }
+  // The stat memo forgets files that are gone (pictures of removed entries, old products),
+  // so that it does not grow with every run.
+  try {
+    json j = json::parse(readFile(dir_ + "/hashmemo.json"));
+    json kept = json::object();
+    for (const auto& [path, m] : j.items())
+      if (fs::exists(path, ec)) kept[path] = m;
+    if (kept.size() != j.size()) writeFileAtomic(dir_ + "/hashmemo.json", kept.dump() + "\n");
+    std::lock_guard<std::mutex> l(memo_mutex_);
+    memo_loaded_ = false;
+    memo_.clear();
+    memo_dirty_ = false;
+  } catch (const std::exception&) {
+    // no memo, or a damaged one: the next run rewrites it
+  }
   // Temporaries of atomic writes killed half way (last/, hashmemo.json).
   for (const auto& d : {dir_, dir_ + "/last"})
     for (fs::directory_iterator it(d, ec), end; !ec && it != end; it.increment(ec))

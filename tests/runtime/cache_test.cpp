@@ -132,9 +132,22 @@ TEST(CacheEntries, GcKeepsWhatTheLatestRunsUse) {
     if (std::string(id) == "a") c.recordLast("a", m.key);
   }
   EXPECT_EQ(c.usage().entries, 2u);
+  // The stat memo forgets removed files.
+  writeText(d / "gone.txt", "x");
+  writeText(d / "kept.txt", "y");
+  ageFile(d / "gone.txt");
+  ageFile(d / "kept.txt");
+  c.hashInput(d / "gone.txt");
+  c.hashInput(d / "kept.txt");
+  c.saveMemo();
+  fs::remove(d / "gone.txt");
   c.gc();
   EXPECT_EQ(c.usage().entries, 1u);
   EXPECT_TRUE(c.lookup(*c.lastKey("a")));
+  const std::string memo = readText(d / "cache/hashmemo.json");
+  EXPECT_EQ(memo.find("gone.txt"), std::string::npos) << memo;
+  EXPECT_NE(memo.find("kept.txt"), std::string::npos) << memo;
+  EXPECT_EQ(c.hashInput(d / "kept.txt"), hashBytes("y"));
   c.clear();
   EXPECT_EQ(c.usage().entries, 0u);
   EXPECT_FALSE(c.lastKey("a"));
