@@ -308,3 +308,133 @@ TEST(Segment, FaceDetectorOnlyOnViewsThatSeeTheFace) {
   for (double a : {0.0, 45.0, 90.0, 270.0, 315.0, -45.0, 360.0}) EXPECT_TRUE(faceMayShow(a)) << a;
   for (double a : {135.0, 180.0, 225.0, -180.0, 540.0}) EXPECT_FALSE(faceMayShow(a)) << a;
 }
+
+namespace {
+
+/// What a careful user does after looking at the overlay: one brush stroke (3 px wide, up to
+/// 80 px long) along the largest wrongly labelled region, inside it only: red on hair that
+/// is not hair, blue on hair that was missed. False when no region is wide enough to stroke
+/// (at least 4 px across: slivers along the outline are not worth a stroke).
+bool addCorrectiveStroke(const cv::Mat& mask, const cv::Mat& truth, StrokeLabels& labels) {
+  const cv::Mat extra = (mask >= 128) & (truth < 128), missed = (mask < 128) & (truth >= 128);
+  cv::Mat best_region;
+  bool best_is_extra = true;
+  int best_area = 0;
+  for (const bool is_extra : {true, false}) {
+    cv::Mat cc, stats, centroids;
+    const int n = cv::connectedComponentsWithStats(is_extra ? extra : missed, cc, stats, centroids);
+    for (int i = 1; i < n; ++i) {
+      const int area = stats.at<int>(i, cv::CC_STAT_AREA);
+      if (area <= best_area) continue;
+      best_area = area;
+      best_region = cc == i;
+      best_is_extra = is_extra;
+    }
+  }
+  if (best_area == 0) return false;
+  cv::Mat dist;
+  cv::distanceTransform(best_region, dist, cv::DIST_L2, 3);
+  double dmax = 0;
+  cv::Point p;
+  cv::minMaxLoc(dist, nullptr, &dmax, nullptr, &p, best_region);
+  if (dmax < 2.0) return false;
+  // Along the region's main axis through its deepest point.
+  std::vector<cv::Point> pts;
+  cv::findNonZero(best_region, pts);
+  cv::Mat data(int(pts.size()), 2, CV_64F);
+  for (size_t i = 0; i < pts.size(); ++i) {
+    data.at<double>(int(i), 0) = pts[i].x;
+    data.at<double>(int(i), 1) = pts[i].y;
+  }
+  const cv::PCA pca(data, cv::Mat(), cv::PCA::DATA_AS_ROW, 1);
+  const cv::Point2d dir(pca.eigenvectors.at<double>(0, 0), pca.eigenvectors.at<double>(0, 1));
+  auto walk = [&](double sign) {
+    cv::Point2d q(p);
+    for (int k = 0; k < 40; ++k) {
+      const cv::Point2d next = q + sign * dir;
+      const cv::Point r(int(std::lround(next.x)), int(std::lround(next.y)));
+      if (r.x < 0 || r.y < 0 || r.x >= dist.cols || r.y >= dist.rows || dist.at<float>(r) < 2.0f)
+        break;
+      q = next;
+    }
+    return cv::Point(int(std::lround(q.x)), int(std::lround(q.y)));
+  };
+  cv::Mat stroke = cv::Mat::zeros(mask.size(), CV_8U);
+  cv::line(stroke, walk(-1), walk(1), cv::Scalar(255), 3);
+  stroke &= best_region;
+  cv::Mat& target = best_is_extra ? labels.not_hair : labels.hair;
+  if (target.empty()) target = cv::Mat::zeros(mask.size(), CV_8U);
+  target |= stroke;
+  if (std::getenv("HAIRGRAPH_STROKE_LOG"))
+    std::cout << (best_is_extra ? " [red " : " [blue ") << cv::countNonZero(stroke) << " px at "
+              << p << " in " << best_area << "]";
+  return true;
+}
+
+}  // namespace
+
+// The paper's segmentation is interactive: the user adds a stroke where the overlay is wrong
+// and GrabCut runs again. A simulated user (addCorrectiveStroke) corrects up to five times
+// from the capture's own strokes. On the bundled sample no correction may hurt and every view
+// must reach the 0.95 (045, the worst, needs four strokes; 000 and 180 one); with
+// HAIRGRAPH_CAPTURE=DIR it prints the figures for another capture (HAIRGRAPH_STROKE_LOG=1
+// says where each stroke went, HAIRGRAPH_SEGMENT_PICTURES=DIR draws each round's errors).
+TEST(Segment, CorrectiveStrokesImproveEveryView) {
+  namespace fs = std::filesystem;
+  std::string dir = std::string(HAIRGRAPH_SOURCE_DIR) + "/samples/bob";
+  if (const char* c = std::getenv("HAIRGRAPH_CAPTURE")) dir = c;
+  if (!fs::exists(dir + "/truth")) GTEST_SKIP() << "no synthetic capture with truth at " << dir;
+  constexpr int kRounds = 5;
+  double sum_first = 0, sum_last = 0;
+  int n = 0, reached = 0;
+  for (const char* view : {"000", "045", "090", "135", "180", "225", "270", "315"}) {
+    const std::string photo_path = dir + "/" + view + ".jpg";
+    if (!fs::exists(photo_path)) continue;
+    const cv::Mat photo = scaleToHeight(readImageBgr(photo_path), 720);
+    cv::Mat truth = readMask(dir + "/truth/" + view + ".mask.png");
+    cv::resize(truth, truth, photo.size(), 0, 0, cv::INTER_NEAREST);
+    StrokeLabels labels;
+    const std::string strokes = dir + "/" + view + ".strokes.png";
+    if (fs::exists(strokes))
+      labels = resizeLabels(classifyStrokes(readImage(strokes), cv::Mat(), 100), photo.size());
+    SegmentOptions opt;
+    opt.view = view;
+    cv::Mat mask = segmentHair(photo, labels, opt).mask;
+    const double first = maskIoU(mask, truth);
+    double iou = first;
+    std::cout << view << ": IoU " << first;
+    int used = 0;
+    for (; used < kRounds && iou < 0.95; ++used) {
+      if (!addCorrectiveStroke(mask, truth, labels)) break;
+      mask = segmentHair(photo, labels, opt).mask;
+      const double next = maskIoU(mask, truth);
+      std::cout << " -> " << next;
+      if (const char* pictures = std::getenv("HAIRGRAPH_SEGMENT_PICTURES")) {
+        fs::create_directories(pictures);
+        writeImage(
+            std::string(pictures) + "/" + view + "_corrected" + std::to_string(used + 1) + ".png",
+            errorPicture(photo, mask, truth));
+      }
+      // A stroke only ever marks wrongly labelled pixels: on the bundled sample GrabCut must
+      // not get worse for it. (Elsewhere it can: a blue stroke on dark curls beside skin of
+      // nearly their colour pulls the skin in, until the next red stroke on it.)
+      if (!std::getenv("HAIRGRAPH_CAPTURE")) {
+        EXPECT_GE(next, iou - 0.005) << "view " << view << ", corrective stroke " << used + 1;
+      }
+      iou = next;
+    }
+    std::cout << " (" << used << " corrective strokes)\n";
+    sum_first += first;
+    sum_last += iou;
+    reached += iou >= 0.95;
+    ++n;
+    if (!std::getenv("HAIRGRAPH_CAPTURE")) {
+      EXPECT_GE(iou, 0.95) << "view " << view << " after " << used << " corrective strokes";
+    }
+  }
+  ASSERT_GT(n, 0);
+  std::cout << "mean IoU: capture's strokes " << sum_first / n << ", after up to " << kRounds
+            << " corrective strokes " << sum_last / n << "; " << reached << " of " << n
+            << " views at >= 0.95\n";
+  EXPECT_GT(sum_last / n, sum_first / n);
+}
