@@ -203,12 +203,11 @@ void edt1d(const double* f, double* d, int n, std::vector<int>& v, std::vector<d
 void OrientationField::computeDepth() {
   const GridFrame& f = frame_;
   depth_.assign(f.size(), 0.0f);
+  if (!hull_) return;  // no hull, no layer to measure: depth 0 everywhere (test off)
   // Sources: not in the hull, or in the head. A large finite value stands for "far" so
   // that the parabola arithmetic stays finite.
   const double far = 1e12;
-  auto source = [&](size_t idx) {
-    return (hull_ && !(hull_[idx] > 0.5f)) || (head_ && head_[idx] > 0.5f);
-  };
+  auto source = [&](size_t idx) { return !(hull_[idx] > 0.5f) || (head_ && head_[idx] > 0.5f); };
   const int n = std::max(f.nx, f.nz);
   std::vector<double> a(n), b(n), col(size_t(f.nx) * f.nz);
   std::vector<int> v(n);

@@ -79,7 +79,8 @@ class OrientationField {
   /// such voxel in its column. Cameras on a circle see every horizontal slice of the hull as
   /// the intersection of four strips, so a slice of hair that is a ring (a curtain hanging
   /// round the neck) comes out solid; hair lies in a layer next to the slice's outline or
-  /// the head, or under the hull's top. Throws Error unless built with_depth.
+  /// the head, or under the hull's top. 0 everywhere when the grids have no hull. Throws
+  /// Error unless built with_depth.
   double depth(const Eigen::Vector3d& p_world) const;
   const std::vector<float>& depthGrid() const { return depth_; }  ///< empty without depth
 

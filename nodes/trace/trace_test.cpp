@@ -299,6 +299,10 @@ TEST(TraceDepth, SolidSliceIsDeepRingIsShallow) {
   // Without depth the field refuses the depth query rather than answering 0.
   const OrientationField plain(solid);
   EXPECT_THROW(plain.depth({20, 10, 20}), Error);
+  // Without a hull grid there is no layer to measure: depth 0, the test never stops a strand.
+  GridSet no_hull = solid;
+  no_hull.scalars.erase("hull");
+  EXPECT_EQ(OrientationField(no_hull, true).depth({20, 10, 20}), 0);
 }
 
 TEST(TraceDepth, StrandRunningIntoASolidSliceStops) {
