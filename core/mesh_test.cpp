@@ -42,8 +42,12 @@ TEST(Mesh, RoundTripObjAndPly) {
       EXPECT_LT((a - b).norm(), 1e-5) << name;
       EXPECT_LT((m.normal(vh[size_t(i)]) - r.normal(r.vertex_handle(unsigned(i)))).norm(), 1e-5);
     }
-    if (std::string(name) == "m.obj") {
-      EXPECT_NEAR(r.texcoord2D(r.vertex_handle(3))[0], 0.75f, 1e-6);
+    EXPECT_NEAR(r.texcoord2D(r.vertex_handle(3))[0], 0.75f, 1e-6) << name;
+    if (std::string(name) == "m.ply") {
+      // Written binary (the posed head is read by three nodes; see writeMesh).
+      std::ifstream f(d.file(name), std::ios::binary);
+      std::string header((std::istreambuf_iterator<char>(f)), {});
+      EXPECT_NE(header.find("format binary_little_endian"), std::string::npos);
     }
   }
 }

@@ -34,7 +34,10 @@ const NodeSpec& spec() {
       },
       {
           outputPort("pose", port::kPose, "template -> world similarity and its residual", ".yaml"),
-          outputPort("head", port::kMesh, "the template head posed into the world frame", ".obj"),
+          outputPort("head", port::kMesh,
+                     "the template head posed into the world frame (binary PLY: it is read by "
+                     "three nodes, 6x faster than OBJ)",
+                     ".ply"),
           outputPort("growth", port::kMesh, "the growth mesh posed into the world frame", ".obj"),
           outputPort("cameras", port::kCameras, "every view's camera (landmark views refined)",
                      ".yaml"),
@@ -138,7 +141,7 @@ void run(NodeContext& ctx) {
   ctx.progress(1.0);
 }
 
-const NodeDescriptor kDescriptor{kAbiVersion, "pose", 1, &spec, &run};
+const NodeDescriptor kDescriptor{kAbiVersion, "pose", 2, &spec, &run};
 
 }  // namespace
 
