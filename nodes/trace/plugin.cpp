@@ -93,8 +93,9 @@ void run(NodeContext& ctx) {
     TriMesh head;
     if (ctx.hasInput("head")) head = readMesh(ctx.input("head"));
     const bool with_head = head.n_faces() > 0;
-    for (const ViewMask& v : readViewMasks(ctx, "trace"))
-      masks.add(v.camera, v.mask, with_head ? &head : nullptr);
+    std::vector<std::pair<Camera, cv::Mat>> views;
+    for (const ViewMask& v : readViewMasks(ctx, "trace")) views.emplace_back(v.camera, v.mask);
+    masks.addAll(views, with_head ? &head : nullptr);
   }
 
   const OrientationField field(grids, tp.depth_max > 0);

@@ -90,6 +90,18 @@ bool OrientationField::insideHead(const Eigen::Vector3d& p_world) const {
 }
 
 void MaskSet::add(const Camera& camera, const cv::Mat& mask, const TriMesh* head) {
+  views_.push_back(makeView(camera, mask, head));
+}
+
+void MaskSet::addAll(const std::vector<std::pair<Camera, cv::Mat>>& views, const TriMesh* head) {
+  // Each view rasterises the whole head (52 k triangles): independent work.
+  std::vector<View> made(views.size());
+  tbb::parallel_for(size_t(0), views.size(),
+                    [&](size_t i) { made[i] = makeView(views[i].first, views[i].second, head); });
+  for (View& v : made) views_.push_back(std::move(v));
+}
+
+MaskSet::View MaskSet::makeView(const Camera& camera, const cv::Mat& mask, const TriMesh* head) {
   if (mask.empty() || mask.type() != CV_8UC1)
     throw Error("trace: a mask must be 8-bit, one channel");
   View v;
@@ -114,16 +126,23 @@ void MaskSet::add(const Camera& camera, const cv::Mat& mask, const TriMesh* head
     // Depth buffer of the head: the largest depth (nearest the camera) at each pixel centre.
     v.head_depth =
         cv::Mat(mask.size(), CV_32F, cv::Scalar(-std::numeric_limits<float>::infinity()));
+    // Every vertex projected once (a vertex is shared by about six triangles).
+    std::vector<Eigen::Vector2d> proj(head->n_vertices());
+    std::vector<double> depth(head->n_vertices());
+    for (auto vh : head->vertices()) {
+      const auto& m = head->point(vh);
+      const Eigen::Vector3d w(m[0], m[1], m[2]);
+      proj[size_t(vh.idx())] = camera.project(w);
+      depth[size_t(vh.idx())] = w.dot(v.toward);
+    }
     for (auto fh : head->faces()) {
       Eigen::Vector2d q[3];
       double z[3];
       int c = 0;
       for (auto vh : head->fv_range(fh)) {
         if (c == 3) break;
-        const auto& m = head->point(vh);
-        const Eigen::Vector3d w(m[0], m[1], m[2]);
-        q[c] = camera.project(w);
-        z[c++] = w.dot(v.toward);
+        q[c] = proj[size_t(vh.idx())];
+        z[c++] = depth[size_t(vh.idx())];
       }
       if (c < 3) continue;
       const double area =
@@ -148,7 +167,7 @@ void MaskSet::add(const Camera& camera, const cv::Mat& mask, const TriMesh* head
         }
     }
   }
-  views_.push_back(std::move(v));
+  return v;
 }
 
 int MaskSet::viewsOff(const Eigen::Vector3d& p, double margin) const {

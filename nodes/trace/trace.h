@@ -104,6 +104,8 @@ class MaskSet {
   /// hair, so a view says nothing about points behind the head's near surface (more than
   /// the margin), seen through the head or neck.
   void add(const Camera& camera, const cv::Mat& mask, const TriMesh* head = nullptr);
+  /// add() for every (camera, mask) pair, the views built in parallel, kept in this order.
+  void addAll(const std::vector<std::pair<Camera, cv::Mat>>& views, const TriMesh* head = nullptr);
   size_t size() const { return views_.size(); }
   bool empty() const { return views_.empty(); }
   /// Number of views in which p projects more than `margin` (world units) from the nearest
@@ -117,6 +119,7 @@ class MaskSet {
     cv::Mat head_depth;  ///< CV_32F: the head's nearest depth along `toward` (-inf: none)
     Eigen::Vector3d toward = Eigen::Vector3d::UnitZ();  ///< world direction to the camera
   };
+  static View makeView(const Camera& camera, const cv::Mat& mask, const TriMesh* head);
   std::vector<View> views_;
 };
 
