@@ -16,7 +16,11 @@ int studioMain(const studio::StudioOptions& o) {
   studio::Studio server(o);
   int port = server.bind();
   std::string host = o.bind.find(':') != std::string::npos ? "[" + o.bind + "]" : o.bind;
-  std::cout << "studio: serving " << o.capture << " on http://" << host << ":" << port
+  const std::string scheme = server.options().https ? "https" : "http";
+  if (server.options().https && o.tls_cert.empty())
+    std::cout << "studio: self-signed certificate " << server.options().tls_cert
+              << " (browsers warn once; accept it to use the phone's camera)" << std::endl;
+  std::cout << "studio: serving " << o.capture << " on " << scheme << "://" << host << ":" << port
             << "/ (editor) and /capture.html (capture guide); Ctrl+C stops" << std::endl;
   server.serve();
   return 0;

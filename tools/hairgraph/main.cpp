@@ -192,6 +192,17 @@ int main(int argc, char** argv) {
   studio->add_option("--web", studio_opt.web, "folder of the web app (default: tools/studio/web)");
   studio->add_option("--jobs,-j", studio_opt.jobs, "instances run at once (default: all cores)")
       ->check(CLI::NonNegativeNumber);
+  studio->add_flag("--https", studio_opt.https,
+                   "serve https with a self-signed certificate kept in <cache>/studio-tls (a "
+                   "phone's browser gives the capture guide the live camera only over https)");
+  auto* tls_cert = studio
+                       ->add_option("--tls-cert", studio_opt.tls_cert,
+                                    "PEM certificate to serve https with (e.g. from mkcert)")
+                       ->check(CLI::ExistingFile);
+  auto* tls_key = studio->add_option("--tls-key", studio_opt.tls_key, "its PEM private key")
+                      ->check(CLI::ExistingFile);
+  tls_cert->needs(tls_key);
+  tls_key->needs(tls_cert);
 
   std::string cache_dir = ".hairgraph/cache";
   auto* cache = app.add_subcommand("cache", "manage the cache");

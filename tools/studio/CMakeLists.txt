@@ -4,9 +4,11 @@
 # change the classes' layout, so they must be the library's own).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
-add_library(hairgraph_studio STATIC studio.cpp guide.cpp)
+find_package(OpenSSL REQUIRED)  # the self-signed certificate of --https (tls.cpp)
+add_library(hairgraph_studio STATIC studio.cpp guide.cpp tls.cpp)
 target_include_directories(hairgraph_studio PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(hairgraph_studio PUBLIC hairgraph_core PkgConfig::HTTPLIB)
+target_link_libraries(hairgraph_studio PUBLIC hairgraph_core PkgConfig::HTTPLIB OpenSSL::SSL
+                                              OpenSSL::Crypto)
 
 add_executable(studio_test studio_test.cpp)
 target_link_libraries(studio_test PRIVATE hairgraph_studio GTest::gtest_main)

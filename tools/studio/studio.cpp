@@ -16,6 +16,11 @@
 #include <sstream>
 #include <thread>
 
+#include <arpa/inet.h>
+#include <ifaddrs.h>
+#include <netinet/in.h>
+#include <unistd.h>
+
 #include "guide.h"
 #include "hairgraph/capture.h"
 #include "hairgraph/fs.h"
@@ -26,6 +31,7 @@
 #include "hairgraph/plugin.h"
 #include "hairgraph/runner.h"
 #include "hairgraph/strands.h"
+#include "tls.h"
 
 // Last: it pulls in <resolv.h>, whose _res macro breaks Eigen headers included after it.
 #include <httplib.h>
@@ -125,6 +131,36 @@ bool isLoopback(const std::string& host) {
   return host == "127.0.0.1" || host == "localhost" || host == "::1" || host.rfind("127.", 0) == 0;
 }
 
+/// The names a browser may reach the studio by, for its certificate: loopback, the bound
+/// address, this machine's host name and, when bound to all addresses, every interface's
+/// address (a phone on the network uses one of those).
+std::vector<std::string> hostNames(const std::string& bind) {
+  std::vector<std::string> names = {"localhost", "127.0.0.1", "::1", bind};
+  char host[256] = {};
+  if (::gethostname(host, sizeof host - 1) == 0 && host[0]) names.push_back(host);
+  if (bind == "0.0.0.0" || bind == "::") {
+    ifaddrs* list = nullptr;
+    if (::getifaddrs(&list) == 0) {
+      for (ifaddrs* a = list; a; a = a->ifa_next) {
+        if (!a->ifa_addr) continue;
+        const int family = a->ifa_addr->sa_family;
+        if (family != AF_INET && family != AF_INET6) continue;
+        char text[INET6_ADDRSTRLEN] = {};
+        const void* where =
+            family == AF_INET
+                ? static_cast<const void*>(&reinterpret_cast<sockaddr_in*>(a->ifa_addr)->sin_addr)
+                : static_cast<const void*>(
+                      &reinterpret_cast<sockaddr_in6*>(a->ifa_addr)->sin6_addr);
+        if (inet_ntop(family, where, text, sizeof text)) names.push_back(text);
+      }
+      ::freeifaddrs(list);
+    }
+  }
+  std::sort(names.begin(), names.end());
+  names.erase(std::unique(names.begin(), names.end()), names.end());
+  return names;
+}
+
 }  // namespace
 
 std::optional<ImageHeader> sniffImage(const std::string& b) {
@@ -167,8 +203,8 @@ bool isViewId(const std::string& id) {
 
 struct Studio::Impl {
   StudioOptions o;
-  std::string capture_dir;  ///< absolute
-  httplib::Server server;
+  std::string capture_dir;                  ///< absolute
+  std::unique_ptr<httplib::Server> server;  ///< an httplib::SSLServer with https
 
   /// One run at a time: a stroke save and a build would race on the products.
   std::mutex run_mutex;
@@ -205,6 +241,7 @@ struct Studio::Impl {
     if (!fs::is_regular_file(o.graph)) throw Error("studio: no graph file " + o.graph);
     if (!fs::is_regular_file(o.web + "/index.html"))
       throw Error("studio: no web app in " + o.web + " (index.html)");
+    server = makeServer();
     routes();
     // Load the graph's plugins now, on the run thread, so that the first save does not pay
     // for it (dlopen with RTLD_NOW of a dozen libraries). Errors show at the first run.
@@ -504,8 +541,29 @@ struct Studio::Impl {
     };
   }
 
+  /// Plain http, or https with the user's certificate or the studio's own.
+  std::unique_ptr<httplib::Server> makeServer() {
+    if (o.tls_cert.empty() != o.tls_key.empty())
+      throw Error("studio: --tls-cert and --tls-key go together");
+    if (!o.https && o.tls_cert.empty()) return std::make_unique<httplib::Server>();
+    o.https = true;
+    TlsFiles f{o.tls_cert, o.tls_key};
+    if (f.cert.empty()) {
+      const std::string dir = o.cache + "/studio-tls";
+      f = {dir + "/cert.pem", dir + "/key.pem"};
+      ensureSelfSignedCertificate(f, hostNames(o.bind));
+      o.tls_cert = f.cert;
+      o.tls_key = f.key;
+    }
+    auto ssl = std::make_unique<httplib::SSLServer>(f.cert.c_str(), f.key.c_str());
+    if (!ssl->is_valid())
+      throw Error("studio: cannot serve https with certificate " + f.cert + " and key " + f.key +
+                  " (unreadable, not PEM, or not a pair)");
+    return ssl;
+  }
+
   void routes() {
-    auto& s = server;
+    auto& s = *server;
     s.set_payload_max_length(o.max_upload_bytes + (1u << 20));
     s.set_file_extension_and_mimetype_mapping("js", "text/javascript");
     s.set_file_extension_and_mimetype_mapping("mjs", "text/javascript");
@@ -586,19 +644,19 @@ Studio::~Studio() { stop(); }
 int Studio::bind() {
   auto& o = impl_->o;
   if (o.port == 0) {
-    int p = impl_->server.bind_to_any_port(o.bind);
+    int p = impl_->server->bind_to_any_port(o.bind);
     if (p <= 0) throw Error("studio: cannot bind " + o.bind);
     o.port = p;
-  } else if (!impl_->server.bind_to_port(o.bind, o.port)) {
+  } else if (!impl_->server->bind_to_port(o.bind, o.port)) {
     throw Error("studio: cannot bind " + o.bind + ":" + std::to_string(o.port) + " (in use?)");
   }
   return o.port;
 }
 
-void Studio::serve() { impl_->server.listen_after_bind(); }
+void Studio::serve() { impl_->server->listen_after_bind(); }
 
 void Studio::stop() {
-  if (impl_->server.is_running()) impl_->server.stop();
+  if (impl_->server->is_running()) impl_->server->stop();
 }
 
 void Studio::waitForBuild() {

@@ -39,6 +39,11 @@ struct StudioOptions {
   std::string bind = "127.0.0.1";
   int port = 8080;  ///< 0 = any free port
   int jobs = 0;     ///< instances run at once (0 = all cores)
+  /// Serve https: with tls_cert and tls_key, or else a self-signed certificate kept in
+  /// <cache>/studio-tls/ (made on first use). A phone's browser gives the capture guide the
+  /// live camera only over https.
+  bool https = false;
+  std::string tls_cert, tls_key;  ///< PEM files (both or neither); either implies https
   size_t max_upload_bytes = 32u << 20;
   int max_side = 8192;  ///< longest side of an uploaded image, pixels
   double max_megapixels = 50.0;

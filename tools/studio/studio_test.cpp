@@ -6,6 +6,7 @@
 
 #include <array>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -17,6 +18,7 @@
 #include "hairgraph/mesh.h"
 #include "hairgraph/paths.h"
 #include "studio.h"
+#include "tls.h"
 
 // Last: it pulls in <resolv.h>, whose _res macro breaks Eigen headers included after it.
 #include <httplib.h>
@@ -346,6 +348,66 @@ TEST_F(StudioApi, GuideIsTheTemplateHeadSeenFromEachAzimuth) {
   EXPECT_NEAR(range[90][1], -lo[2], px);
   EXPECT_NEAR(range[270][0], lo[2], px);  // the mirror view
   EXPECT_NEAR(range[270][1], hi[2], px);
+}
+
+// --https: a self-signed certificate made once and kept, valid for 127.0.0.1 (a client that
+// trusts exactly it verifies the server), no plain http on the port, and a clear error for
+// a certificate and key that are not a pair.
+TEST(StudioHttps, SelfSignedCertificateServesTlsAndIsKept) {
+  std::string t = (fs::temp_directory_path() / "hairgraph-studio-tls-XXXXXX").string();
+  ASSERT_TRUE(mkdtemp(t.data()));
+  const fs::path dir = t;
+  StudioOptions o;
+  o.capture = (dir / "cap").string();
+  o.out = (dir / "out").string();
+  o.cache = (dir / "cache").string();
+  o.port = 0;
+  o.https = true;
+  std::string first_cert;
+  for (int round = 0; round < 2; ++round) {
+    Studio studio(o);
+    const int port = studio.bind();
+    std::thread serving([&] { studio.serve(); });
+    const std::string cert = studio.options().tls_cert;
+    ASSERT_TRUE(fs::exists(cert));
+    EXPECT_EQ(fs::status(studio.options().tls_key).permissions() & fs::perms::all,
+              fs::perms::owner_read | fs::perms::owner_write);
+    {
+      httplib::SSLClient cli("127.0.0.1", port);
+      cli.set_ca_cert_path(cert.c_str());
+      cli.enable_server_certificate_verification(true);
+      auto r = cli.Get("/api/capture");
+      ASSERT_TRUE(r) << "https request failed: " << httplib::to_string(r.error());
+      EXPECT_EQ(r->status, 200);
+    }
+    {
+      httplib::Client plain("127.0.0.1", port);
+      plain.set_read_timeout(5, 0);
+      auto r = plain.Get("/api/capture");
+      EXPECT_FALSE(r && r->status == 200) << "plain http answered on the https port";
+    }
+    studio.stop();
+    serving.join();
+    std::ifstream in(cert);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), {});
+    if (round == 0)
+      first_cert = bytes;
+    else
+      EXPECT_EQ(bytes, first_cert) << "the certificate was made again";
+  }
+  // Another key than the certificate's.
+  StudioOptions bad = o;
+  bad.tls_cert = (dir / "cache/studio-tls/cert.pem").string();
+  bad.tls_key = (dir / "other/key.pem").string();
+  ensureSelfSignedCertificate({(dir / "other/cert.pem").string(), bad.tls_key}, {"localhost"});
+  try {
+    Studio studio(bad);
+    ADD_FAILURE() << "a certificate with another key was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("not a pair"), std::string::npos) << e.what();
+  }
+  std::error_code ec;
+  fs::remove_all(dir, ec);
 }
 
 }  // namespace
