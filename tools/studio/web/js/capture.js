@@ -1,8 +1,8 @@
 // The capture guide (phone): the camera picture with, for the chosen view, the template head
 // (assets/ict/head.obj) as the server projects it for that azimuth, and a line for the top of
 // the hair; "take photo" uploads the frame as NNN.jpg. Views still missing are marked.
-// Without getUserMedia (a page on http:// from another machine is not a secure context), the
-// phone's own camera app is used through a file input.
+// Without getUserMedia (a page on http:// from another machine is not a secure context; the
+// studio's --https makes it one), the phone's own camera app is used through a file input.
 import {api} from './api.js';
 
 const $ = (id) => document.getElementById(id);
@@ -153,8 +153,12 @@ async function startCamera() {
 
 /** Fallback: the phone's camera app through <input capture>. */
 function useFileInput() {
-  $('cam-status').textContent =
-      'the browser gives this page no live camera: “take photo” opens the camera app';
+  // Over plain http from another machine the page is not a secure context: say how to get
+  // the live camera rather than leave the user guessing.
+  $('cam-status').textContent = window.isSecureContext
+      ? 'the browser gives this page no live camera: “take photo” opens the camera app'
+      : 'no live camera over plain http: “take photo” opens the camera app (start the studio ' +
+          'with --https for the live camera)';
   const input = document.createElement('input');
   input.type = 'file';
   input.accept = 'image/*';
