@@ -224,12 +224,51 @@ TEST(Segment, BrightnessPresets) {
   EXPECT_THROW(parseBrightness("sepia"), Error);
 }
 
+namespace {
+
 // The synthetic capture (tools/synth) with its true masks: samples/bob, or the folder in
-// $HAIRGRAPH_CAPTURE. Pictures go to $HAIRGRAPH_SEGMENT_PICTURES when set.
+// $HAIRGRAPH_CAPTURE.
+std::string syntheticCaptureDir() {
+  if (const char* c = std::getenv("HAIRGRAPH_CAPTURE")) return c;
+  return std::string(HAIRGRAPH_SOURCE_DIR) + "/samples/bob";
+}
+
+/// One view of that capture at the working height: photo, true mask, and its strokes (if any).
+struct TruthView {
+  std::string view;
+  cv::Mat photo, truth;
+  bool has_strokes = false;
+  StrokeLabels strokes;
+};
+
+/// Every view of `dir` that has a photo.
+std::vector<TruthView> truthViews(const std::string& dir) {
+  namespace fs = std::filesystem;
+  std::vector<TruthView> views;
+  for (const char* view : {"000", "045", "090", "135", "180", "225", "270", "315"}) {
+    const std::string photo_path = dir + "/" + view + ".jpg";
+    if (!fs::exists(photo_path)) continue;
+    TruthView v;
+    v.view = view;
+    v.photo = scaleToHeight(readImageBgr(photo_path), 720);
+    v.truth = readMask(dir + "/truth/" + view + ".mask.png");
+    cv::resize(v.truth, v.truth, v.photo.size(), 0, 0, cv::INTER_NEAREST);
+    const std::string strokes = dir + "/" + view + ".strokes.png";
+    v.has_strokes = fs::exists(strokes);
+    if (v.has_strokes)
+      v.strokes = resizeLabels(classifyStrokes(readImage(strokes), cv::Mat(), 100), v.photo.size());
+    views.push_back(std::move(v));
+  }
+  return views;
+}
+
+}  // namespace
+
+// The synthetic capture against its true masks, without and with its strokes. Pictures go to
+// $HAIRGRAPH_SEGMENT_PICTURES when set.
 TEST(Segment, SyntheticCaptureAgainstTruth) {
   namespace fs = std::filesystem;
-  std::string dir = std::string(HAIRGRAPH_SOURCE_DIR) + "/samples/bob";
-  if (const char* c = std::getenv("HAIRGRAPH_CAPTURE")) dir = c;
+  const std::string dir = syntheticCaptureDir();
   if (!fs::exists(dir + "/truth")) GTEST_SKIP() << "no synthetic capture with truth at " << dir;
   const char* pictures = std::getenv("HAIRGRAPH_SEGMENT_PICTURES");
   double worst_strokes = 1, worst_auto = 1, sum_s = 0, sum_a = 0;
@@ -241,23 +280,17 @@ TEST(Segment, SyntheticCaptureAgainstTruth) {
   const std::map<std::string, double> kFloorStrokes = {{"000", 0.92}, {"045", 0.88}, {"090", 0.94},
                                                        {"135", 0.96}, {"180", 0.91}, {"225", 0.95},
                                                        {"270", 0.95}, {"315", 0.94}};
-  for (const char* view : {"000", "045", "090", "135", "180", "225", "270", "315"}) {
-    const std::string photo_path = dir + "/" + view + ".jpg";
-    if (!fs::exists(photo_path)) continue;
-    const cv::Mat photo = scaleToHeight(readImageBgr(photo_path), 720);
-    cv::Mat truth = readMask(dir + "/truth/" + view + ".mask.png");
-    cv::resize(truth, truth, photo.size(), 0, 0, cv::INTER_NEAREST);
+  for (const TruthView& tv : truthViews(dir)) {
+    const std::string& view = tv.view;
+    const cv::Mat &photo = tv.photo, &truth = tv.truth;
     SegmentOptions opt;
     opt.view = view;
     SegmentResult a = segmentHair(photo, StrokeLabels{}, opt);
     const double iou_a = maskIoU(a.mask, truth);
     double iou_s = iou_a;
-    StrokeLabels labels;
     cv::Mat stroked = a.mask;
-    const std::string strokes = dir + "/" + view + ".strokes.png";
-    if (fs::exists(strokes)) {
-      labels = resizeLabels(classifyStrokes(readImage(strokes), cv::Mat(), 100), photo.size());
-      stroked = segmentHair(photo, labels, opt).mask;
+    if (tv.has_strokes) {
+      stroked = segmentHair(photo, tv.strokes, opt).mask;
       iou_s = maskIoU(stroked, truth);
     }
     // Missed / extra hair in % of the true hair area: which way a view goes wrong.
@@ -381,22 +414,18 @@ bool addCorrectiveStroke(const cv::Mat& mask, const cv::Mat& truth, StrokeLabels
 // says where each stroke went, HAIRGRAPH_SEGMENT_PICTURES=DIR draws each round's errors).
 TEST(Segment, CorrectiveStrokesImproveEveryView) {
   namespace fs = std::filesystem;
-  std::string dir = std::string(HAIRGRAPH_SOURCE_DIR) + "/samples/bob";
-  if (const char* c = std::getenv("HAIRGRAPH_CAPTURE")) dir = c;
+  const std::string dir = syntheticCaptureDir();
   if (!fs::exists(dir + "/truth")) GTEST_SKIP() << "no synthetic capture with truth at " << dir;
   constexpr int kRounds = 5;
   double sum_first = 0, sum_last = 0;
   int n = 0, reached = 0;
-  for (const char* view : {"000", "045", "090", "135", "180", "225", "270", "315"}) {
-    const std::string photo_path = dir + "/" + view + ".jpg";
-    if (!fs::exists(photo_path)) continue;
-    const cv::Mat photo = scaleToHeight(readImageBgr(photo_path), 720);
-    cv::Mat truth = readMask(dir + "/truth/" + view + ".mask.png");
-    cv::resize(truth, truth, photo.size(), 0, 0, cv::INTER_NEAREST);
-    StrokeLabels labels;
-    const std::string strokes = dir + "/" + view + ".strokes.png";
-    if (fs::exists(strokes))
-      labels = resizeLabels(classifyStrokes(readImage(strokes), cv::Mat(), 100), photo.size());
+  for (const TruthView& tv : truthViews(dir)) {
+    const std::string& view = tv.view;
+    const cv::Mat &photo = tv.photo, &truth = tv.truth;
+    // Our own pixels: the corrective strokes are drawn into these.
+    StrokeLabels labels = tv.strokes;
+    labels.hair = tv.strokes.hair.clone();
+    labels.not_hair = tv.strokes.not_hair.clone();
     SegmentOptions opt;
     opt.view = view;
     cv::Mat mask = segmentHair(photo, labels, opt).mask;
