@@ -171,6 +171,7 @@ TEST(CacheMemo, AFreshlyWrittenFileIsHashedAgainEvenWithTheSameStat) {
   Cache c(d / "cache");
   const std::string f = d / "a.txt";
   writeText(f, "first bytes");
+  ageFile(f, -60);  // fresh however slowly this runs: a future mtime is as fresh as now
   const auto mtime = fs::last_write_time(f);
   EXPECT_EQ(c.hashInput(f), hashBytes("first bytes"));
   writeText(f, "other bytes");  // same size, same inode

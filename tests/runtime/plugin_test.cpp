@@ -132,6 +132,9 @@ TEST(PluginMemo, AFreshOrChangedPluginFileIsLoaded) {
   const std::string file = d / "plugins/toy_scale.so";
   fs::remove(file);
   fs::copy_file(std::string(HAIRGRAPH_TOY_PLUGIN_DIR) + "/toy_scale.so", file);
+  // "Just written" however long the run takes to start on a loaded machine: an mtime in the
+  // future is as fresh as one of 2 s ago.
+  ageFile(file, -60);
   runToyGraph(d);
   EXPECT_FALSE(memoKnows(d, file));  // just written: not remembered yet
   EXPECT_TRUE(memoKnows(d, d / "plugins/toy_sum.so"));
