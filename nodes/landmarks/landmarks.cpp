@@ -13,22 +13,121 @@
 #include <opencv2/imgproc.hpp>
 #include <random>
 
+#include "flat_predictor.h"
 #include "hairgraph/dlib_models.h"
 #include "hairgraph/node.h"
 
 namespace hairgraph {
 namespace detail {
 
+FlatShapePredictor::FlatShapePredictor(const ShapeModelParts& parts)
+    : initial_shape_(parts.initial_shape), dim_(size_t(parts.initial_shape.size())) {
+  const size_t n = parts.forests.size();
+  if (parts.anchor_idx.size() != n || parts.deltas.size() != n)
+    throw Error("shape model: " + std::to_string(n) + " cascades but " +
+                std::to_string(parts.anchor_idx.size()) + " feature sets");
+  cascades_.resize(n);
+  for (size_t c = 0; c < n; ++c) {
+    Cascade& out = cascades_[c];
+    out.anchor_idx = parts.anchor_idx[c];
+    out.deltas = parts.deltas[c];
+    const size_t n_px = out.deltas.size();
+    if (out.anchor_idx.size() != n_px)
+      throw Error("shape model: cascade " + std::to_string(c) + " has " +
+                  std::to_string(out.anchor_idx.size()) + " anchors for " + std::to_string(n_px) +
+                  " feature pixels");
+    for (unsigned long a : out.anchor_idx)
+      if (2 * a + 1 >= dim_)
+        throw Error("shape model: cascade " + std::to_string(c) +
+                    " anchors a point past the shape");
+    size_t n_splits = 0, n_leaves = 0;
+    for (const auto& tree : parts.forests[c])
+      n_splits += tree.splits.size(), n_leaves += tree.leaf_values.size();
+    out.splits.reserve(n_splits);
+    out.leaves.reserve(n_leaves * dim_);
+    for (const auto& tree : parts.forests[c]) {
+      // dlib walks i -> 2i+1 / 2i+2 and takes leaf i - splits: a complete tree.
+      if (tree.leaf_values.size() != tree.splits.size() + 1)
+        throw Error("shape model: a tree of cascade " + std::to_string(c) + " has " +
+                    std::to_string(tree.splits.size()) + " splits and " +
+                    std::to_string(tree.leaf_values.size()) + " leaves");
+      out.split_begin.push_back(uint32_t(out.splits.size()));
+      out.leaf_begin.push_back(uint32_t(out.leaves.size() / dim_));
+      for (const auto& s : tree.splits) {
+        if (s.idx1 >= n_px || s.idx2 >= n_px)
+          throw Error("shape model: a split of cascade " + std::to_string(c) +
+                      " reads a feature pixel it does not have");
+        out.splits.push_back({uint32_t(s.idx1), uint32_t(s.idx2), s.thresh});
+      }
+      for (const auto& leaf : tree.leaf_values) {
+        if (size_t(leaf.size()) != dim_)
+          throw Error("shape model: a leaf of cascade " + std::to_string(c) + " has " +
+                      std::to_string(leaf.size()) + " values, the shape " + std::to_string(dim_));
+        out.leaves.insert(out.leaves.end(), &leaf(0), &leaf(0) + dim_);
+      }
+    }
+    out.split_begin.push_back(uint32_t(out.splits.size()));
+  }
+}
+
+dlib::full_object_detection FlatShapePredictor::operator()(const dlib::cv_image<unsigned char>& img,
+                                                           const dlib::rectangle& rect) const {
+  dlib::matrix<float, 0, 1> current_shape = initial_shape_;
+  float* shape = &current_shape(0);
+  std::vector<float> features;
+  std::vector<const float*> chosen;
+  const size_t lines = (dim_ * sizeof(float) + 63) / 64;
+  constexpr size_t kAhead = 6;  // leaves in flight while one is added
+  for (const Cascade& c : cascades_) {
+    dlib::impl::extract_feature_pixel_values(img, rect, current_shape, initial_shape_, c.anchor_idx,
+                                             c.deltas, features);
+    const size_t trees = c.leaf_begin.size();
+    chosen.resize(trees);
+    // dlib's regression_tree::operator(), tree by tree (the trees are independent).
+    for (size_t t = 0; t < trees; ++t) {
+      const Split* s = c.splits.data() + c.split_begin[t];
+      const uint32_t n = c.split_begin[t + 1] - c.split_begin[t];
+      uint32_t i = 0;
+      while (i < n) {
+        if (features[s[i].idx1] - features[s[i].idx2] > s[i].thresh)
+          i = 2 * i + 1;
+        else
+          i = 2 * i + 2;
+      }
+      chosen[t] = c.leaves.data() + (size_t(c.leaf_begin[t]) + (i - n)) * dim_;
+    }
+    for (size_t t = 0; t < std::min(kAhead, trees); ++t)
+      for (size_t l = 0; l < lines; ++l)
+        __builtin_prefetch(reinterpret_cast<const char*>(chosen[t]) + 64 * l);
+    // current_shape += leaf in dlib's tree order: the same float sums.
+    for (size_t t = 0; t < trees; ++t) {
+      if (t + kAhead < trees)
+        for (size_t l = 0; l < lines; ++l)
+          __builtin_prefetch(reinterpret_cast<const char*>(chosen[t + kAhead]) + 64 * l);
+      const float* leaf = chosen[t];
+      for (size_t j = 0; j < dim_; ++j) shape[j] += leaf[j];
+    }
+  }
+  const dlib::point_transform_affine tform_to_img = dlib::impl::unnormalizing_tform(rect);
+  std::vector<dlib::point> parts(dim_ / 2);
+  for (size_t i = 0; i < parts.size(); ++i)
+    parts[i] = tform_to_img(dlib::impl::location(current_shape, (unsigned long)i));
+  return dlib::full_object_detection(rect, parts);
+}
+
 /// The predictor is const-callable (thread-safe); one copy per model path per process.
-const dlib::shape_predictor& shapePredictor(const std::string& path) {
+const FlatShapePredictor& shapePredictor(const std::string& path) {
   static std::mutex mutex;
-  static std::map<std::string, std::unique_ptr<dlib::shape_predictor>> models;
+  static std::map<std::string, std::unique_ptr<FlatShapePredictor>> models;
   std::lock_guard<std::mutex> lock(mutex);
   auto it = models.find(path);
   if (it != models.end()) return *it->second;
-  auto sp = std::make_unique<dlib::shape_predictor>();
+  std::unique_ptr<FlatShapePredictor> sp;
   try {
-    loadShapeModel(path, sp.get());  // the build's fast copy, or dlib's file
+    // the build's fast copy, or dlib's file
+    sp = std::make_unique<FlatShapePredictor>(loadShapeModelParts(path));
+  } catch (const Error& e) {
+    throw Error(path + ": " + e.what());
   } catch (const std::exception& e) {
     throw Error("cannot read the 68-landmark model " + path + " (" + e.what() +
                 "); install Debian's libdlib-data or set the 'model' parameter");
@@ -103,7 +202,7 @@ using namespace detail;
 void preloadShapeModel(const std::string& path) { shapePredictor(path); }
 
 std::optional<LandmarkResult> detectLandmarks(const cv::Mat& image, const LandmarkOptions& opt) {
-  const dlib::shape_predictor& sp = shapePredictor(opt.model);
+  const FlatShapePredictor& sp = shapePredictor(opt.model);
   cv::Mat grey;
   if (image.channels() == 3)
     cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);

@@ -12,6 +12,7 @@
 #include <sstream>
 #include <thread>
 
+#include "flat_predictor.h"
 #include "hairgraph/dlib_models.h"
 #include "hairgraph/node.h"
 
@@ -144,4 +145,45 @@ TEST(ShapeModel, FastCopyIsDlibsModel) {
   EXPECT_FALSE(detail::readFastShapeModel(cut, model, &none));
   EXPECT_FALSE(detail::readFastShapeModel(fast, kAstronaut, &none));
   std::filesystem::remove(cut);
+}
+
+// The flat predictor (flat_predictor.h) gives dlib's points bit for bit: on the real photo's
+// face box, on jittered and zoomed boxes as the video trick makes them, and on boxes that
+// reach past the image (feature pixels outside read 0).
+TEST(ShapeModel, FlatPredictorGivesDlibsPoints) {
+  const std::string model = kDefaultShapeModel;
+  if (!std::filesystem::exists(model)) GTEST_SKIP() << "libdlib-data not installed";
+  if (!std::filesystem::exists(kAstronaut)) GTEST_SKIP() << "python3-skimage not installed";
+  dlib::shape_predictor dlibs;
+  loadShapeModel(model, &dlibs);
+  const detail::FlatShapePredictor flat(loadShapeModelParts(model));
+  ASSERT_EQ(flat.num_parts(), dlibs.num_parts());
+  cv::Mat grey = cv::imread(kAstronaut, cv::IMREAD_GRAYSCALE);
+  ASSERT_FALSE(grey.empty());
+  dlib::cv_image<unsigned char> img(grey);
+  std::vector<dlib::rect_detection> faces;
+  threadFaceDetector()(img, faces);
+  ASSERT_FALSE(faces.empty());
+  const dlib::rectangle face = faces[0].rect;
+  std::vector<dlib::rectangle> boxes = {
+      face, dlib::rectangle(-40, -30, 120, 140),
+      dlib::rectangle(grey.cols - 90, grey.rows - 60, grey.cols + 70, grey.rows + 100)};
+  for (int k = 0; k < 24; ++k) {
+    const long dx = (k % 5 - 2) * 7, dy = (k % 3 - 1) * 9, grow = (k % 4 - 1) * 11;
+    boxes.emplace_back(face.left() + dx - grow, face.top() + dy - grow, face.right() + dx + grow,
+                       face.bottom() + dy + grow);
+  }
+  const dlib::full_object_detection ref = dlibs(img, face);
+  size_t moved = 0;
+  for (const auto& box : boxes) {
+    const dlib::full_object_detection a = dlibs(img, box), b = flat(img, box);
+    ASSERT_EQ(a.num_parts(), b.num_parts());
+    EXPECT_EQ(a.get_rect(), b.get_rect());
+    for (unsigned long i = 0; i < a.num_parts(); ++i) {
+      EXPECT_EQ(a.part(i), b.part(i)) << "part " << i << " of box " << box;
+      // The shapes differ from box to box: the comparison is not of the mean shape alone.
+      if (a.part(i) != ref.part(i)) ++moved;
+    }
+  }
+  EXPECT_GT(moved, 68u * 10);
 }

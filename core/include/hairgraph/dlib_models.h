@@ -150,10 +150,18 @@ inline void writeFastShapeModel(std::FILE* f, const ShapeModelParts& p, const Fi
   std::fwrite("END!", 1, 4, f);
 }
 
-/// Reads the fast copy at `fast` into `sp` when it is whole and was made of `model` as it is
-/// now; false otherwise (then load `model` with dlib).
-inline bool readFastShapeModel(const std::string& fast, const std::string& model,
-                               dlib::shape_predictor* sp) {
+/// What the fast copy holds: the mean shape, the trees, and each cascade's feature pixels
+/// (the arguments of dlib's public shape_predictor constructor).
+struct FastShapeModel {
+  dlib::matrix<float, 0, 1> initial_shape;
+  std::vector<std::vector<dlib::impl::regression_tree>> forests;
+  std::vector<std::vector<dlib::vector<float, 2>>> pixels;
+};
+
+/// Reads the fast copy at `fast` when it is whole and was made of `model` as it is now;
+/// false otherwise.
+inline bool readFastShapeModelContents(const std::string& fast, const std::string& model,
+                                       FastShapeModel* out) {
   FileStamp now;
   if (!fileStamp(model, &now)) return false;
   std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::fopen(fast.c_str(), "rb"), &std::fclose);
@@ -219,7 +227,19 @@ inline bool readFastShapeModel(const std::string& fast, const std::string& model
   }
   char end[4];
   if (!read(end, 4) || std::memcmp(end, "END!", 4) != 0) return false;
-  *sp = dlib::shape_predictor(initial_shape, forests, pixels);
+  out->initial_shape = std::move(initial_shape);
+  out->forests = std::move(forests);
+  out->pixels = std::move(pixels);
+  return true;
+}
+
+/// Reads the fast copy at `fast` into `sp` when it is whole and was made of `model` as it is
+/// now; false otherwise (then load `model` with dlib).
+inline bool readFastShapeModel(const std::string& fast, const std::string& model,
+                               dlib::shape_predictor* sp) {
+  FastShapeModel m;
+  if (!readFastShapeModelContents(fast, model, &m)) return false;
+  *sp = dlib::shape_predictor(m.initial_shape, m.forests, m.pixels);
   return true;
 }
 
@@ -236,6 +256,27 @@ inline dlib::frontal_face_detector& threadFaceDetector() {
 inline void loadShapeModel(const std::string& model, dlib::shape_predictor* sp) {
   if (detail::readFastShapeModel(fastShapeModelPath(model), model, sp)) return;
   dlib::deserialize(model) >> *sp;
+}
+
+/// The parts of the shape predictor at `model`, exactly as loadShapeModel's predictor holds
+/// them: from the fast copy (feature pixels encoded as dlib's constructor does), else from
+/// dlib's file with dlib's deserialisers (throws dlib::serialization_error on a bad file).
+inline detail::ShapeModelParts loadShapeModelParts(const std::string& model) {
+  detail::ShapeModelParts p;
+  detail::FastShapeModel m;
+  if (detail::readFastShapeModelContents(fastShapeModelPath(model), model, &m)) {
+    p.initial_shape = std::move(m.initial_shape);
+    p.forests = std::move(m.forests);
+    p.anchor_idx.resize(m.pixels.size());
+    p.deltas.resize(m.pixels.size());
+    for (size_t c = 0; c < m.pixels.size(); ++c)
+      dlib::impl::create_shape_relative_encoding(p.initial_shape, m.pixels[c], p.anchor_idx[c],
+                                                 p.deltas[c]);
+    return p;
+  }
+  std::ifstream in(model, std::ios::binary);
+  if (!in) throw dlib::serialization_error("cannot open " + model);
+  return detail::readShapeModelParts(in);
 }
 
 }  // namespace hairgraph
