@@ -7,9 +7,16 @@
 #include "hairgraph/fs.h"
 #include "hairgraph/node.h"
 
+#include <sys/stat.h>
+
 #include <cctype>
 #include <cmath>
+#include <cstdint>
 #include <fstream>
+#include <memory>
+#include <mutex>
+#include <utility>
+#include <vector>
 
 namespace hairgraph {
 
@@ -57,7 +64,9 @@ bool normalsLookSet(const TriMesh& m) {
 
 }  // namespace
 
-TriMesh readMesh(const std::string& path) {
+namespace {
+
+TriMesh readMeshFile(const std::string& path) {
   const std::string ext = lowerExt(path);
   if (ext != "obj" && ext != "ply" && ext != "off" && ext != "stl" && ext != "om")
     throw Error(path + ": unknown mesh format '." + ext + "' (OBJ, PLY or OFF)");
@@ -85,6 +94,44 @@ TriMesh readMesh(const std::string& path) {
   mesh.update_face_normals();
   if (!opt.check(OpenMesh::IO::Options::VertexNormal)) mesh.update_vertex_normals();
   return mesh;
+}
+
+/// A file as it is now: a mesh read from it is only reused while all of these stay.
+struct MeshStamp {
+  std::string path;
+  dev_t dev = 0;
+  ino_t ino = 0;
+  off_t size = 0;
+  int64_t mtime_ns = 0;
+  bool operator==(const MeshStamp& o) const {
+    return path == o.path && dev == o.dev && ino == o.ino && size == o.size &&
+           mtime_ns == o.mtime_ns;
+  }
+};
+
+}  // namespace
+
+TriMesh readMesh(const std::string& path) {
+  // One run reads the same meshes in several nodes (the template head and growth mesh in
+  // pose and export, pose's posed meshes in diffuse and trace): each file is parsed once per
+  // process and copied after that.
+  static std::mutex mutex;
+  static std::vector<std::pair<MeshStamp, std::shared_ptr<const TriMesh>>> memo;
+  struct stat st;
+  if (::stat(path.c_str(), &st) != 0) return readMeshFile(path);  // its error message
+  const MeshStamp stamp{path, st.st_dev, st.st_ino, st.st_size,
+                        int64_t(st.st_mtim.tv_sec) * 1000000000 + st.st_mtim.tv_nsec};
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    for (const auto& [s, m] : memo)
+      if (s == stamp) return *m;
+  }
+  auto mesh = std::make_shared<const TriMesh>(readMeshFile(path));
+  std::lock_guard<std::mutex> lock(mutex);
+  constexpr size_t kKept = 8;  // a run's meshes are 4; bounds what a long studio session keeps
+  if (memo.size() >= kKept) memo.erase(memo.begin());
+  memo.emplace_back(stamp, mesh);
+  return *mesh;
 }
 
 void writeMesh(const std::string& path, const TriMesh& mesh) {

@@ -6,6 +6,7 @@
 #include "hairgraph/node.h"
 #include "test_util.h"
 
+#include <filesystem>
 #include <fstream>
 
 using namespace hairgraph;
@@ -86,4 +87,26 @@ TEST(Mesh, BuiltInCodeWritesCleanly) {
   TriMesh r = readMesh(d.file("a.obj"));
   EXPECT_EQ(r.n_faces(), 1u);
   EXPECT_NEAR(std::abs(r.normal(r.vertex_handle(0))[2]), 1.0, 1e-6);
+}
+
+// readMesh parses a file once per process and hands out copies after that: a copy changed by
+// its caller leaves the next reader's mesh alone, and a file rewritten in place (a new
+// inode, as writeFileAtomic and the cache make it) is read again.
+TEST(Mesh, RereadFileGivesItsCurrentMesh) {
+  detail::TempDir d;
+  const std::string path = d.file("t.obj");
+  writeFileAtomic(path, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  TriMesh a = readMesh(path);
+  ASSERT_EQ(a.n_vertices(), 3u);
+  a.point(TriMesh::VertexHandle(0)) = TriMesh::Point(5, 5, 5);
+  const TriMesh b = readMesh(path);
+  EXPECT_EQ(b.point(TriMesh::VertexHandle(0)), TriMesh::Point(0, 0, 0));
+  EXPECT_EQ(b.n_faces(), 1u);
+  writeFileAtomic(path, "v 0 0 0\nv 2 0 0\nv 0 2 0\nv 2 2 0\nf 1 2 3\nf 2 4 3\n");
+  const TriMesh c = readMesh(path);
+  EXPECT_EQ(c.n_vertices(), 4u);
+  EXPECT_EQ(c.n_faces(), 2u);
+  EXPECT_EQ(c.point(TriMesh::VertexHandle(1)), TriMesh::Point(2, 0, 0));
+  std::filesystem::remove(path);
+  EXPECT_THROW(readMesh(path), Error);
 }

@@ -8,6 +8,8 @@
 #include <hairgraph/spec.h>
 #include <hairgraph/strands.h>
 
+#include <tbb/parallel_invoke.h>
+
 #include <filesystem>
 
 namespace hairgraph {
@@ -72,10 +74,13 @@ void runExport(NodeContext& ctx) {
   ctx.progress(0.0, "reading");
   const Strands strands = readStrands(ctx.input("strands"));
   const Pose pose = readPose(ctx.input("pose"));
-  const TriMesh growth = readMesh(ctx.input("growth"));
-  TriMesh head;
+  TriMesh growth, head;
   const bool has_head = ctx.hasInput("head");
-  if (has_head) head = readMesh(ctx.input("head"));
+  // The two OBJ files take most of the node's reading time: one on each core.
+  tbb::parallel_invoke([&] { growth = readMesh(ctx.input("growth")); },
+                       [&] {
+                         if (has_head) head = readMesh(ctx.input("head"));
+                       });
 
   ExportOptions opt;
   opt.vertices = int(p.getInt("vertices"));
