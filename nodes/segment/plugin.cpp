@@ -10,6 +10,9 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include <tbb/parallel_invoke.h>
+#include <tbb/task_group.h>
+
 namespace {
 
 using namespace hairgraph;
@@ -71,7 +74,18 @@ void run(NodeContext& ctx) {
   const std::string view = ctx.view() ? ctx.view()->name : std::string("?");
   const std::string who = "segment[" + view + "]";
   const std::string image_path = ctx.input("image");
-  const cv::Mat original = readImageBgr(image_path);
+  // OpenCV builds its Lab tables (~0.1 s) on a process's first colour conversion to Lab; the
+  // first segment of a run (alone in a re-segmenting rerun) has them built on the other
+  // core while it reads its photo and strokes.
+  tbb::task_group warm;
+  warm.run([] { warmLabTables(); });
+  cv::Mat original, stroke_image;
+  const bool stroke_picture =
+      !ctx.hasInput("mask") && ctx.hasInput("strokes") && !isStrokeList(ctx.input("strokes"));
+  tbb::parallel_invoke([&] { original = readImageBgr(image_path); },
+                       [&] {
+                         if (stroke_picture) stroke_image = readImage(ctx.input("strokes"));
+                       });
   const cv::Mat photo = scaleToHeight(original, int(p.getInt("working_height")));
   ctx.progress(0.1, "photo read");
 
@@ -96,7 +110,7 @@ void run(NodeContext& ctx) {
         labels = resizeLabels(
             classifyStrokes(rasterizeStrokes(list, original.size()), cv::Mat(), thr), photo.size());
       } else {
-        cv::Mat s = readImage(spath);
+        const cv::Mat& s = stroke_image;
         if (s.size() == original.size()) {
           labels = resizeLabels(classifyStrokes(s, original, thr), photo.size());
         } else if (s.size() == photo.size()) {
@@ -116,6 +130,7 @@ void run(NodeContext& ctx) {
     opt.auto_guess = p.getBool("auto_guess");
     opt.find_face = !ctx.view() || faceMayShow(ctx.view()->azimuth_deg);
     ctx.progress(0.2, "GrabCut");
+    warm.wait();
     SegmentResult r = segmentHair(photo, labels, opt);
     warnings = r.warnings;
     mask = r.mask;
@@ -124,11 +139,14 @@ void run(NodeContext& ctx) {
   for (const auto& w : checkMask(mask, what)) warnings.push_back(w);
   for (const auto& w : warnings) ctx.warn(w);
 
+  warm.wait();  // a given mask skips GrabCut
   const cv::Mat adjusted = applyBrightness(photo, parseBrightness(p.getString("brightness")));
-  writeImage(ctx.output("mask"), mask);
-  writeImage(ctx.output("grey"), segmentedGrey(adjusted, mask));
-  writeImage(ctx.output("photo"), photo);
-  writeImage(ctx.output("overlay"), overlayPicture(adjusted, mask, labels));
+  // Four PNG encodes (zlib), two on each core.
+  tbb::parallel_invoke(
+      [&] { writeImage(ctx.output("mask"), mask); },
+      [&] { writeImage(ctx.output("grey"), segmentedGrey(adjusted, mask)); },
+      [&] { writeImage(ctx.output("photo"), photo); },
+      [&] { writeImage(ctx.output("overlay"), overlayPicture(adjusted, mask, labels)); });
   ctx.progress(1.0);
 }
 

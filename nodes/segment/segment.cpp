@@ -10,6 +10,8 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
+#include <tbb/task_group.h>
+
 #include "hairgraph/dlib_models.h"
 #include "hairgraph/node.h"
 
@@ -213,6 +215,11 @@ cv::Mat weightedMean(const cv::Mat& img, const cv::Mat& weight, int radius, cv::
 }  // namespace detail
 
 using namespace detail;
+
+void warmLabTables() {
+  cv::Mat lab;
+  cv::cvtColor(cv::Mat(1, 1, CV_32FC3, cv::Scalar(0.5f, 0.5f, 0.5f)), lab, cv::COLOR_BGR2Lab);
+}
 
 /// Drops the mask's boundary pixels that are less than half hair: each pixel's (slightly
 /// blurred, linear) colour is a mix of the hair colour and the colour behind it, both taken
@@ -505,6 +512,9 @@ bool faceMayShow(double azimuth_deg) {
 cv::Mat autoTrimap(const cv::Mat& bgr, bool* face_found, cv::Rect* face_out, cv::Mat* support,
                    bool find_face) {
   const int W = bgr.cols, H = bgr.rows;
+  cv::Rect face;
+  tbb::task_group face_search;
+  if (find_face) face_search.run([&] { face = detectFace(bgr); });
   const cv::Mat lab = toLab(bgr);
   cv::Mat trimap(bgr.size(), CV_8U, cv::Scalar(cv::GC_PR_BGD));
 
@@ -579,7 +589,8 @@ cv::Mat autoTrimap(const cv::Mat& bgr, bool* face_found, cv::Rect* face_out, cv:
   textured = removeSpecks(textured, int(0.0005 * W * H));
 
   // 3. Face: its core is definitely not hair; far below and beside it are shoulders/clothes.
-  const cv::Rect face = find_face ? detectFace(bgr) : cv::Rect();
+  //    (Found on the other core while steps 1 and 2 run.)
+  face_search.wait();
   if (face_found) *face_found = !face.empty();
   if (face_out) *face_out = face;
 

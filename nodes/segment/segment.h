@@ -86,6 +86,10 @@ cv::Mat autoTrimap(const cv::Mat& bgr, bool* face_found = nullptr, cv::Rect* fac
 /// Whether a face can show in a view at this azimuth (degrees): within 90 deg of the front.
 bool faceMayShow(double azimuth_deg);
 
+/// Builds OpenCV's BGR -> Lab tables (a process's first Lab conversion takes ~0.1 s for it),
+/// so that a caller can have it done on another thread ahead of segmentHair.
+void warmLabTables();
+
 /// Segments hair in an 8-bit BGR photo (working size). `labels` may be empty (no strokes).
 SegmentResult segmentHair(const cv::Mat& bgr, const StrokeLabels& labels,
                           const SegmentOptions& options);
