@@ -15,6 +15,7 @@
 
 #include "flat_predictor.h"
 #include "hairgraph/dlib_models.h"
+#include "hairgraph/face_detect.h"
 #include "hairgraph/node.h"
 
 namespace hairgraph {
@@ -219,9 +220,8 @@ std::optional<LandmarkResult> detectLandmarks(const cv::Mat& image, const Landma
   for (double f : {1.0, 2.0}) {
     cv::Mat g = grey;
     if (f != 1.0) cv::resize(grey, g, cv::Size(), f, f, cv::INTER_LINEAR);
-    dlib::cv_image<unsigned char> img(g);
-    std::vector<dlib::rect_detection> faces;
-    threadFaceDetector()(img, faces);
+    // segment searched the same photo already in a cold run (detectFaces remembers).
+    const std::vector<dlib::rect_detection> faces = detectFaces(g);
     // The most confident face: false positives on clothes can be larger than the face.
     for (const auto& r : faces)
       if (r.detection_confidence > best_score)

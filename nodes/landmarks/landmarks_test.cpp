@@ -14,6 +14,7 @@
 
 #include "flat_predictor.h"
 #include "hairgraph/dlib_models.h"
+#include "hairgraph/face_detect.h"
 #include "hairgraph/node.h"
 
 using namespace hairgraph;
@@ -186,4 +187,57 @@ TEST(ShapeModel, FlatPredictorGivesDlibsPoints) {
     }
   }
   EXPECT_GT(moved, 68u * 10);
+}
+
+// detectFaces (face_detect.h) answers as the detector does, searches an image once per
+// process, and tells images apart by every pixel: segment's search of a front view serves
+// landmarks' search of the same photo.
+TEST(FaceSearch, RemembersExactlyTheImagesSearched) {
+  if (!std::filesystem::exists(kAstronaut)) GTEST_SKIP() << "python3-skimage not installed";
+  cv::Mat grey = cv::imread(kAstronaut, cv::IMREAD_GRAYSCALE);
+  ASSERT_FALSE(grey.empty());
+  auto direct = [](const cv::Mat& g) {
+    dlib::cv_image<unsigned char> img(g);
+    std::vector<dlib::rect_detection> faces;
+    threadFaceDetector()(img, faces);
+    return faces;
+  };
+  auto same = [](const std::vector<dlib::rect_detection>& a,
+                 const std::vector<dlib::rect_detection>& b) {
+    if (a.size() != b.size()) return false;
+    for (size_t i = 0; i < a.size(); ++i)
+      if (a[i].rect != b[i].rect || a[i].detection_confidence != b[i].detection_confidence ||
+          a[i].weight_index != b[i].weight_index)
+        return false;
+    return true;
+  };
+  const auto truth = direct(grey);
+  ASSERT_FALSE(truth.empty());
+  std::vector<FaceHit> hits;
+  // A crop of the photo, so that no earlier test has searched it in this process.
+  const cv::Mat face = grey(cv::Rect(0, 0, grey.cols - 3, grey.rows - 5)).clone();
+  const auto face_truth = direct(face);
+  const uint64_t key = faceSearchKey(face);
+  EXPECT_FALSE(findFaceHits(key, &hits));
+  EXPECT_TRUE(same(detectFaces(face), face_truth));
+  ASSERT_TRUE(findFaceHits(key, &hits));
+  EXPECT_EQ(hits.size(), face_truth.size());
+  EXPECT_TRUE(same(detectFaces(face), face_truth));  // from the memo
+  // A view of the same pixels with another stride has the same key.
+  cv::Mat wide(face.rows, face.cols + 16, CV_8U, cv::Scalar(7));
+  face.copyTo(wide(cv::Rect(0, 0, face.cols, face.rows)));
+  EXPECT_EQ(faceSearchKey(wide(cv::Rect(0, 0, face.cols, face.rows))), key);
+  EXPECT_TRUE(same(detectFaces(wide(cv::Rect(0, 0, face.cols, face.rows))), face_truth));
+  // One pixel changed, or the face painted over: another image, searched again.
+  cv::Mat other = face.clone();
+  other.at<uint8_t>(100, 100) ^= 1;
+  EXPECT_NE(faceSearchKey(other), key);
+  cv::Mat blank = face.clone();
+  blank(cv::Rect(truth[0].rect.left(), truth[0].rect.top(), truth[0].rect.width(),
+                 truth[0].rect.height()) &
+        cv::Rect(0, 0, blank.cols, blank.rows))
+      .setTo(128);
+  EXPECT_TRUE(same(detectFaces(blank), direct(blank)));
+  EXPECT_FALSE(same(detectFaces(blank), face_truth));
+  EXPECT_THROW(faceSearchKey(cv::Mat(4, 4, CV_8UC3)), Error);
 }

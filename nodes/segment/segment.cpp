@@ -13,6 +13,7 @@
 #include <tbb/task_group.h>
 
 #include "hairgraph/dlib_models.h"
+#include "hairgraph/face_detect.h"
 #include "hairgraph/node.h"
 
 namespace hairgraph {
@@ -35,9 +36,9 @@ cv::Rect detectFace(const cv::Mat& bgr) {
   cv::Mat grey;
   cv::cvtColor(bgr, grey, cv::COLOR_BGR2GRAY);
   // The most confident face: false positives on clothes can be larger than the face.
-  auto best = [](dlib::cv_image<unsigned char>& img, double f) {
-    std::vector<dlib::rect_detection> faces;
-    threadFaceDetector()(img, faces);
+  auto best = [](const cv::Mat& img, double f) {
+    // landmarks searches the same pixels of the front views again: detectFaces remembers.
+    const std::vector<dlib::rect_detection> faces = detectFaces(img);
     cv::Rect r;
     double score = -1e30;
     for (const auto& d : faces) {
@@ -48,13 +49,11 @@ cv::Rect detectFace(const cv::Mat& bgr) {
     }
     return r;
   };
-  dlib::cv_image<unsigned char> img(grey);
-  cv::Rect r = best(img, 1.0);
+  cv::Rect r = best(grey, 1.0);
   if (r.empty() && grey.rows < 1200) {
     cv::Mat up;
     cv::resize(grey, up, cv::Size(), 2.0, 2.0, cv::INTER_LINEAR);
-    dlib::cv_image<unsigned char> img2(up);
-    r = best(img2, 2.0);
+    r = best(up, 2.0);
   }
   return r & cv::Rect(0, 0, bgr.cols, bgr.rows);
 }
