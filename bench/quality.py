@@ -35,6 +35,8 @@ REAL = {
 }
 # (dist_cm, angle_deg) thresholds of the table: 2 mm / 20 deg, 5 mm / 30 deg, 10 mm / 45 deg.
 THRESHOLDS = [(0.2, 20.0), (0.5, 30.0), (1.0, 45.0)]
+# Vertices per guide of the ceiling guides (the export's default, `export.vertices`).
+CEILING_VERTICES = 8
 
 
 def log(msg):
@@ -116,16 +118,27 @@ def decimatedTruth(truth, dst, keep):
     return dst, kept, n
 
 
-def startEval(args, truth, out, real=False):
+def hasCeiling(js):
+    try:
+        with open(js) as f:
+            return "ceiling" in json.load(f).get("strands", {})
+    except (OSError, ValueError):
+        return False
+
+
+def startEval(args, truth, out, real=False, ceiling=False):
     js = out + ".eval.json"
-    if args.reuse and os.path.exists(js):
+    if args.reuse and os.path.exists(js) and (not ceiling or hasCeiling(js)):
         return None
     log_ = open(out + ".eval.log", "w")
     # Real models grow on their own head, whose frame is not the template's: their strands
     # are compared in the truth's frame, through the estimated and the true pose.
     frame = ["--truth-frame"] if real else []
+    # The ceiling (best 200 guides of 8 vertices from the truth) depends on the run only
+    # through its growth mesh (and, in the truth frame, its pose): scored with ours alone.
+    extra = ["--ceiling", str(CEILING_VERTICES)] if ceiling else []
     return subprocess.Popen([os.path.join(args.bin, "hairgraph-eval"), "--truth", truth,
-                             "--result", out, "--json", js] + frame,
+                             "--result", out, "--json", js] + frame + extra,
                             stdout=log_, stderr=subprocess.STDOUT)
 
 
@@ -136,8 +149,9 @@ def finishEval(proc, out):
         return json.load(f)
 
 
-def score(ev, dist, angle):
-    for s in ev.get("strands", {}).get("scores", []):
+def score(ev, dist, angle, ceiling=False):
+    st = ev.get("strands", {})
+    for s in (st.get("ceiling", {}) if ceiling else st).get("scores", []):
         if abs(s["dist_cm"] - dist) < 1e-6 and abs(s["angle_deg"] - angle) < 1e-6:
             return s
     return None
@@ -175,7 +189,7 @@ def table(rows):
     head = ["style"]
     for d, a in THRESHOLDS:
         head += ["F1 %g mm/%g° ours" % (d * 10, a), "base"]
-    head += ["margin @5 mm", "P / R @10 mm ours", "P / R @10 mm base", "guides > 2 cm out / U-shapes ours", "mask IoU", "pose rot °",
+    head += ["margin @5 mm", "ceiling F1 @5 mm", "P / R @10 mm ours", "P / R @10 mm base", "guides > 2 cm out / U-shapes ours", "mask IoU", "pose rot °",
              "hull IoU", "orient2d med °", "orient3d med °", "time ours s", "true strands scored"]
     out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
@@ -185,6 +199,8 @@ def table(rows):
             c += [fmt(so and so["f1"]), fmt(sb and sb["f1"])]
         so, sb = score(r["ours"], *THRESHOLDS[1]), score(r["base"], *THRESHOLDS[1])
         c.append(fmt(so["f1"] - sb["f1"]) if so and sb else "-")
+        sc = score(r["ours"], *THRESHOLDS[1], ceiling=True)
+        c.append(fmt(sc and sc["f1"]))
         for ev in (r["ours"], r["base"]):
             s = score(ev, *THRESHOLDS[2])
             c.append("%s / %s" % (fmt(s and s["precision"]), fmt(s and s["recall"])))
@@ -256,7 +272,7 @@ def main():
             truth, kept, total = decimatedTruth(os.path.join(cap, "truth"),
                                                 os.path.join(d, "truth-eval"), args.truth_strands)
             # the two scorings run side by side (each is mostly single-threaded)
-            po = startEval(args, truth, ours, style in REAL)
+            po = startEval(args, truth, ours, style in REAL, ceiling=True)
             pb = startEval(args, truth, os.path.join(d, "out-baseline"), style in REAL)
             ours = finishEval(po, ours)
             base = finishEval(pb, os.path.join(d, "out-baseline"))
@@ -281,6 +297,9 @@ def main():
             "error; orient3d = median error on the hull's outer voxels; pose rot = rotation error of the",
             "estimated pose; time = cold run of the default graph (wall clock on a busy machine). Strands",
             "are scored against a uniform subsample of the true strands (every k-th, `--truth-strands`).",
+            "Ceiling = the best the guide format allows: for each growth-mesh vertex the true strand",
+            "rooted nearest, pinned on it and resampled to %d vertices, scored the same way" % CEILING_VERTICES,
+            "(`hairgraph-eval --ceiling`; real models: in the truth frame, vertices placed by our pose).",
             "", md, ""]
     if missing:
         text += ["Missing: " + "; ".join(missing), ""]

@@ -289,4 +289,32 @@ Strands readStrandsPly(const std::string& path) {
   return s;
 }
 
+std::vector<Eigen::Vector3f> resamplePolyline(const Eigen::Vector3f* pts, size_t n, int m,
+                                              const Eigen::Vector3f& stub_dir, float stub_length) {
+  std::vector<Eigen::Vector3f> out;
+  if (n == 0 || m < 2) return out;
+  out.reserve(size_t(m));
+  // Cumulative arc length in double: long strands of many short steps stay exact.
+  std::vector<double> cum(n, 0.0);
+  for (size_t i = 1; i < n; ++i) cum[i] = cum[i - 1] + double((pts[i] - pts[i - 1]).norm());
+  const double total = cum.back();
+  if (!(total > 1e-6)) {
+    Eigen::Vector3f d = stub_dir.norm() > 0 ? stub_dir.normalized() : Eigen::Vector3f(0, -1, 0);
+    for (int k = 0; k < m; ++k) out.push_back(pts[0] + d * (stub_length * float(k) / float(m - 1)));
+    return out;
+  }
+  out.push_back(pts[0]);
+  size_t seg = 1;
+  for (int k = 1; k < m - 1; ++k) {
+    const double target = total * double(k) / double(m - 1);
+    while (seg < n - 1 && cum[seg] < target) ++seg;
+    const double len = cum[seg] - cum[seg - 1];
+    const double t = len > 0 ? (target - cum[seg - 1]) / len : 0.0;
+    out.push_back(
+        (pts[seg - 1].cast<double>() + t * (pts[seg] - pts[seg - 1]).cast<double>()).cast<float>());
+  }
+  out.push_back(pts[n - 1]);
+  return out;
+}
+
 }  // namespace hairgraph

@@ -23,13 +23,7 @@ constexpr std::array<int, 5> kTfxVertexCounts{4, 8, 16, 32, 64};
 /// The smallest TressFX vertex count >= m (64 when m > 64).
 int tfxVertexCount(int m);
 
-/// Resamples a polyline to m points spaced equally along its arc length (m-1 equal edges);
-/// the first and last points are kept. A polyline of zero length (or one point) becomes a
-/// straight stub of `stub_length` along `stub_dir` from its first point.
-std::vector<Eigen::Vector3f> resamplePolyline(const Eigen::Vector3f* pts, size_t n, int m,
-                                              const Eigen::Vector3f& stub_dir, float stub_length);
-
-/// Resamples every strand to m points (root kept).
+/// Resamples every strand to m points (root kept; resamplePolyline, hairgraph/strands.h).
 Strands resampleStrands(const Strands& s, int m);
 
 /// The growth mesh's triangles (vertex indices) and the UV of every face corner.

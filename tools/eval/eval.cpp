@@ -211,28 +211,6 @@ std::vector<PrScore> precisionRecall(const OrientedPoints& result, const Oriente
 
 // ------------------------------------------------------------------ HairWorks interpolation
 
-namespace {
-
-// Resamples a polyline to n points evenly by normalised arc length.
-void resampleN(const Eigen::Vector3f* q, size_t m, int n, std::vector<Eigen::Vector3f>& out) {
-  out.assign(size_t(n), m ? q[0] : Eigen::Vector3f::Zero());
-  if (m < 2) return;
-  std::vector<double> acc(m, 0.0);
-  for (size_t k = 1; k < m; ++k) acc[k] = acc[k - 1] + (q[k] - q[k - 1]).norm();
-  const double total = acc.back();
-  if (total <= 0) return;
-  size_t seg = 0;
-  for (int i = 0; i < n; ++i) {
-    const double s = total * i / (n - 1);
-    while (seg + 2 < m && acc[seg + 1] < s) ++seg;
-    const double len = acc[seg + 1] - acc[seg];
-    const double f = len > 0 ? std::clamp((s - acc[seg]) / len, 0.0, 1.0) : 0.0;
-    out[size_t(i)] = q[seg] + float(f) * (q[seg + 1] - q[seg]);
-  }
-}
-
-}  // namespace
-
 Strands interpolateGuides(const Strands& guides, const TriMesh& growth, size_t count, unsigned seed,
                           bool include_guides, int points) {
   if (guides.count() != growth.n_vertices())
@@ -240,9 +218,13 @@ Strands interpolateGuides(const Strands& guides, const TriMesh& growth, size_t c
         "interpolation needs one guide per growth-mesh vertex: " + std::to_string(guides.count()) +
         " guides, " + std::to_string(growth.n_vertices()) + " vertices");
   if (points < 2) throw Error("interpolation needs at least 2 points per strand");
+  // Evenly by normalised arc length, as the export node resamples (a guide of no length stays
+  // on its root: a stub of length 0).
   std::vector<std::vector<Eigen::Vector3f>> g(guides.count());
-  for (size_t i = 0; i < guides.count(); ++i)
-    resampleN(guides.strand(i), guides.size(i), points, g[i]);
+  for (size_t i = 0; i < guides.count(); ++i) {
+    g[i] = resamplePolyline(guides.strand(i), guides.size(i), points, Eigen::Vector3f::Zero(), 0.f);
+    if (g[i].empty()) g[i].assign(size_t(points), Eigen::Vector3f::Zero());
+  }
   Strands out;
   if (include_guides)
     for (const auto& s : g) out.add(s);
@@ -615,6 +597,40 @@ DistanceStats rootDistance(const Strands& s, const TriMesh& mesh) {
   return stats(v);
 }
 
+CeilingGuides ceilingGuides(const Strands& truth, const std::vector<Eigen::Vector3f>& vertices,
+                            int m) {
+  if (m < 2) throw Error("ceiling guides need at least 2 vertices (got " + std::to_string(m) + ")");
+  std::vector<size_t> rooted;  // true strands with a root
+  for (size_t i = 0; i < truth.count(); ++i)
+    if (truth.size(i) > 0) rooted.push_back(i);
+  if (rooted.empty()) throw Error("ceiling guides: the truth has no strand");
+  CeilingGuides c;
+  c.chosen.resize(vertices.size());
+  std::vector<double> offset(vertices.size());
+  // Brute force: a few hundred vertices against tens of thousands of roots.
+  tbb::parallel_for(size_t(0), vertices.size(), [&](size_t v) {
+    double best = 1e300;
+    for (size_t i : rooted) {
+      const double d = (truth.strand(i)[0] - vertices[v]).squaredNorm();
+      if (d < best) {
+        best = d;
+        c.chosen[v] = i;
+      }
+    }
+    offset[v] = std::sqrt(best);
+  });
+  std::vector<Eigen::Vector3f> pts;
+  for (size_t v = 0; v < vertices.size(); ++v) {
+    const size_t i = c.chosen[v];
+    pts.assign(truth.strand(i), truth.strand(i) + truth.size(i));
+    pts.front() = vertices[v];  // the root is the growth vertex, as the export node pins it
+    // A one-point strand becomes a stub of no length: it adds nothing but stays one guide.
+    c.guides.add(resamplePolyline(pts.data(), pts.size(), m, Eigen::Vector3f::Zero(), 0.f));
+  }
+  c.root_offset = stats(offset);
+  return c;
+}
+
 // ------------------------------------------------------------------ images, pose
 
 double maskIoU(const cv::Mat& truth, const cv::Mat& result) {
@@ -893,6 +909,35 @@ Report evaluate(const Options& opt) {
         " guide, " + std::to_string(ip.size()) + " interpolated points");
     sr.scores = precisionRecall(gp, ip, tp, opt.thresholds);
     say("precision / recall");
+    if (opt.ceiling_vertices > 0) {
+      if (growth) {
+        // The growth mesh's vertices in the scored frame; the guides are built there, and
+        // interpolated there too (a blend commutes with the similarity that maps frames).
+        Strands verts;
+        for (auto v : growth->vertices()) {
+          const auto& q = growth->point(v);
+          verts.add({Eigen::Vector3f(float(q[0]), float(q[1]), float(q[2]))});
+        }
+        verts = toScored(verts);
+        const CeilingGuides cg = ceilingGuides(*truth, verts.points, opt.ceiling_vertices);
+        StrandReport::Ceiling c;
+        c.vertices = opt.ceiling_vertices;
+        c.root_offset = cg.root_offset;
+        std::vector<size_t> chosen = cg.chosen;
+        std::sort(chosen.begin(), chosen.end());
+        c.distinct = size_t(std::unique(chosen.begin(), chosen.end()) - chosen.begin());
+        const size_t n = std::max(truth->count(), 4 * size_t(growth->n_faces()));
+        // Resampled for the blend to at least the guides' own vertices (32 as for ours).
+        const Strands interp = interpolateGuides(cg.guides, *growth, n, opt.seed, true,
+                                                 std::max(32, opt.ceiling_vertices));
+        c.scores = precisionRecall(resample(cg.guides, opt.spacing_cm),
+                                   resample(interp, opt.spacing_cm), tp, opt.thresholds);
+        sr.ceiling = c;
+        say("ceiling precision / recall");
+      } else {
+        rep.notes.push_back("no growth mesh: no ceiling guides");
+      }
+    }
     const VoxelMask vol = voxelizeStrands(*truth, opt.volume_voxel_cm, 1);
     sr.outside_fraction = fractionOutside(guides, vol, opt.spacing_cm);
     say("outside fraction");
@@ -978,6 +1023,16 @@ std::string json(const DistanceStats& d) {
          ", \"p90\": " + num(d.p90) + ", \"max\": " + num(d.max) + ", \"mean\": " + num(d.mean) +
          "}";
 }
+std::string json(const std::vector<PrScore>& scores) {
+  std::string o = "[";
+  for (size_t i = 0; i < scores.size(); ++i) {
+    const auto& p = scores[i];
+    o += std::string(i ? ", " : "") + "{\"dist_cm\": " + num(p.th.dist_cm) +
+         ", \"angle_deg\": " + num(p.th.angle_deg) + ", \"precision\": " + num(p.precision) +
+         ", \"recall\": " + num(p.recall) + ", \"f1\": " + num(p.f1) + "}";
+  }
+  return o + "]";
+}
 std::string json(const GridReport& g) {
   std::vector<std::string> f;
   if (g.volume)
@@ -1024,14 +1079,7 @@ std::string toJson(const Report& r) {
     const auto& s = *r.strands;
     o << ",\n  \"strands\": {\"frame\": \"" << s.frame << "\", \"guides\": " << s.guides
       << ", \"truth_strands\": " << s.truth_strands << ", \"interpolated\": " << s.interpolated
-      << ", \"scores\": [";
-    for (size_t i = 0; i < s.scores.size(); ++i) {
-      const auto& p = s.scores[i];
-      o << (i ? ", " : "") << "{\"dist_cm\": " << num(p.th.dist_cm)
-        << ", \"angle_deg\": " << num(p.th.angle_deg) << ", \"precision\": " << num(p.precision)
-        << ", \"recall\": " << num(p.recall) << ", \"f1\": " << num(p.f1) << "}";
-    }
-    o << "], \"outside_fraction\": " << num(s.outside_fraction)
+      << ", \"scores\": " << json(s.scores) << ", \"outside_fraction\": " << num(s.outside_fraction)
       << ", \"root_distance_cm\": " << json(s.root_distance)
       << ", \"excursion_cm\": " << json(s.excursion)
       << ", \"excursion_limit_cm\": " << num(s.excursion_limit_cm)
@@ -1040,7 +1088,14 @@ std::string toJson(const Report& r) {
       << ", \"u_shapes\": " << s.u_shapes << ", \"u_shaped\": " << list(s.u_guides)
       << ", \"vertices_min\": " << s.vertices_min << ", \"vertices_max\": " << s.vertices_max
       << ", \"root_offset_max_cm\": "
-      << (s.root_offset_max_cm < 0 ? std::string("null") : num(s.root_offset_max_cm)) << "}";
+      << (s.root_offset_max_cm < 0 ? std::string("null") : num(s.root_offset_max_cm));
+    if (s.ceiling) {
+      o << ",\n    \"ceiling\": {\"vertices\": " << s.ceiling->vertices
+        << ", \"distinct_strands\": " << s.ceiling->distinct
+        << ", \"root_offset_cm\": " << json(s.ceiling->root_offset)
+        << ", \"scores\": " << json(s.ceiling->scores) << "}";
+    }
+    o << "}";
   }
   o << ",\n  \"notes\": [";
   for (size_t i = 0; i < r.notes.size(); ++i) o << (i ? ", " : "") << quote(r.notes[i]);
@@ -1112,10 +1167,33 @@ std::string toTable(const Report& r) {
     std::snprintf(b, sizeof b,
                   "\nstrands (%s frame): %zu guides (+%zu interpolated) vs %zu true strands\n",
                   s.frame.c_str(), s.guides, s.interpolated, s.truth_strands);
-    o << b << "  threshold        precision  recall   F1\n";
-    for (const auto& p : s.scores) {
-      std::snprintf(b, sizeof b, "  %4.0f mm %3.0f deg   %7.3f  %7.3f  %7.3f\n", p.th.dist_cm * 10,
+    o << b << "  threshold        precision  recall   F1";
+    if (s.ceiling) {
+      std::snprintf(b, sizeof b, "    | ceiling (m = %d) precision  recall   F1",
+                    s.ceiling->vertices);
+      o << b;
+    }
+    o << "\n";
+    for (size_t i = 0; i < s.scores.size(); ++i) {
+      const auto& p = s.scores[i];
+      std::snprintf(b, sizeof b, "  %4.0f mm %3.0f deg   %7.3f  %7.3f  %7.3f", p.th.dist_cm * 10,
                     p.th.angle_deg, p.precision, p.recall, p.f1);
+      o << b;
+      if (s.ceiling && i < s.ceiling->scores.size()) {
+        const auto& c = s.ceiling->scores[i];
+        std::snprintf(b, sizeof b, "    |                   %7.3f  %7.3f  %7.3f", c.precision,
+                      c.recall, c.f1);
+        o << b;
+      }
+      o << "\n";
+    }
+    if (s.ceiling) {
+      std::snprintf(b, sizeof b,
+                    "  ceiling: for each growth-mesh vertex the true strand rooted nearest (%zu "
+                    "distinct; root %.3f cm median, %.3f cm max from its vertex), pinned on it, "
+                    "%d vertices\n",
+                    s.ceiling->distinct, s.ceiling->root_offset.median, s.ceiling->root_offset.max,
+                    s.ceiling->vertices);
       o << b;
     }
     std::snprintf(b, sizeof b,

@@ -126,6 +126,18 @@ DistanceStats stats(std::vector<double> v);
 /// Distance from each strand's root to the nearest point of the mesh's triangles.
 DistanceStats rootDistance(const Strands& s, const TriMesh& mesh);
 
+/// The best guides the guide format allows: for every growth-mesh vertex (`vertices`, in the
+/// frame the truth is scored in), the true strand whose root is nearest, its root pinned on
+/// the vertex and resampled to m points (m - 1 equal edges) as the export node does.
+struct CeilingGuides {
+  Strands guides;              ///< one per vertex, m points each
+  std::vector<size_t> chosen;  ///< per vertex, the index of its true strand
+  DistanceStats root_offset;   ///< cm, vertex to its true strand's root
+};
+/// Throws Error when there is no true strand with a point or m < 2.
+CeilingGuides ceilingGuides(const Strands& truth, const std::vector<Eigen::Vector3f>& vertices,
+                            int m);
+
 /// Intersection over union of two 0/255 masks (result resized to the truth's size by
 /// nearest neighbour when they differ). 1 when both are empty.
 double maskIoU(const cv::Mat& truth, const cv::Mat& result);
@@ -183,6 +195,14 @@ struct StrandReport {
   /// Largest distance of guide i's root from growth-mesh vertex i (cm); negative when the
   /// growth mesh does not have one vertex per guide.
   double root_offset_max_cm = -1;
+  /// Options::ceiling_vertices > 0: the ceiling guides (ceilingGuides) scored the same way.
+  struct Ceiling {
+    int vertices = 0;             ///< m
+    std::vector<PrScore> scores;  ///< at the same thresholds as `scores`
+    DistanceStats root_offset;    ///< cm, growth-mesh vertex to its true strand's root
+    size_t distinct = 0;          ///< distinct true strands chosen
+  };
+  std::optional<Ceiling> ceiling;
 };
 struct ViewReport {
   std::string view;
@@ -220,6 +240,9 @@ struct Options {
   double excursion_limit_cm = 2;  ///< guides leaving the true volume by more are counted
   double u_depth_cm = 2;          ///< fall and rise of a U-shape
   unsigned seed = 1;
+  /// > 0: also score the ceiling guides of this many vertices (ceilingGuides), i.e. what the
+  /// best guides of the guide format would score; needs the growth mesh (one vertex per guide).
+  int ceiling_vertices = 0;
   bool verbose = false;  ///< stage timings on stderr
 };
 /// Evaluates every stage whose output exists in the result (`--out` folder or its stages/).

@@ -423,3 +423,128 @@ TEST(Eval, UShapesAndWhatIsNotOne) {
   auto m = line({0, -4, -8, -4, 0, -5, -10, -15});
   EXPECT_TRUE(isUShape(m.data(), m.size(), 2));
 }
+
+TEST(Eval, CeilingPicksTheNearestRootedStrandAndPinsIt) {
+  // Three true strands near each of four vertices, roots 3, 1 and 2 mm away, in an order
+  // that differs per vertex; each strand straight down, of a length that names it.
+  const std::vector<Eigen::Vector3f> verts = {{0, 0, 0}, {5, 0, 0}, {0, 0, 5}, {5, 1, 5}};
+  const std::vector<Eigen::Vector3f> dirs = {{1, 0, 0}, {0, 0, 1}, {-0.6f, 0, 0.8f}};
+  const float off[3] = {0.3f, 0.1f, 0.2f};
+  Strands truth;
+  std::vector<size_t> nearest(verts.size());
+  std::vector<float> length(verts.size() * 3);
+  for (size_t v = 0; v < verts.size(); ++v)
+    for (size_t k = 0; k < 3; ++k) {
+      const size_t j = (k + v) % 3;  // which offset this strand gets
+      const Eigen::Vector3f root = verts[v] + off[j] * dirs[k];
+      const float len = 2.f + float(truth.count()) * 0.25f;
+      if (j == 1) nearest[v] = truth.count();
+      length[truth.count()] = len;
+      truth.add(
+          {root, root + Eigen::Vector3f(0, -0.5f * len, 0), root + Eigen::Vector3f(0, -len, 0)});
+    }
+  const CeilingGuides c = ceilingGuides(truth, verts, 8);
+  ASSERT_EQ(c.guides.count(), verts.size());
+  ASSERT_EQ(c.chosen.size(), verts.size());
+  for (size_t v = 0; v < verts.size(); ++v) {
+    EXPECT_EQ(c.chosen[v], nearest[v]) << "vertex " << v;
+    ASSERT_EQ(c.guides.size(v), 8u);
+    const Eigen::Vector3f* g = c.guides.strand(v);
+    EXPECT_EQ(g[0], verts[v]);  // pinned on its vertex, exactly
+    const Eigen::Vector3f tip = truth.strand(nearest[v])[2];
+    EXPECT_LT((g[7] - tip).norm(), 1e-6f);
+    // Seven equal edges along the pinned polyline (root moved 1 mm, then straight down).
+    double arc = 0;
+    std::vector<double> edges;
+    for (int k = 0; k < 7; ++k) edges.push_back((g[k + 1] - g[k]).norm());
+    for (double e : edges) arc += e;
+    for (double e : edges) EXPECT_NEAR(e, arc / 7, 0.02 * arc / 7);
+    EXPECT_NEAR(arc, length[nearest[v]], 0.1);
+  }
+  EXPECT_NEAR(c.root_offset.median, 0.1, 1e-6);
+  EXPECT_NEAR(c.root_offset.max, 0.1, 1e-6);
+  EXPECT_THROW(ceilingGuides(truth, verts, 1), Error);
+  EXPECT_THROW(ceilingGuides(Strands{}, verts, 8), Error);
+}
+
+TEST(Eval, CeilingOfTrueStrandsOnTheVerticesIsOne) {
+  // The result is the truth shifted by 1 cm (F1 0 at 5 mm), but the ceiling is built from
+  // the truth on the true growth mesh, whose vertices are the true roots: straight strands
+  // resampled to 8 points lose nothing, so it scores 1 everywhere.
+  TempDir d;
+  writeCase(d, Eigen::Vector3f(1, 0, 0));
+  Options opt;
+  opt.truth_dir = d / "truth";
+  opt.result_dir = d / "out";
+  opt.growth_mesh = d / "truth/head.obj";  // the unshifted growth mesh
+  opt.ceiling_vertices = 8;
+  const Report r = evaluate(opt);
+  ASSERT_TRUE(r.strands);
+  ASSERT_TRUE(r.strands->ceiling);
+  EXPECT_EQ(r.strands->scores[1].f1, 0.0);
+  const auto& c = *r.strands->ceiling;
+  EXPECT_EQ(c.vertices, 8);
+  EXPECT_EQ(c.distinct, 12u);
+  EXPECT_LT(c.root_offset.max, 1e-6);
+  ASSERT_EQ(c.scores.size(), 3u);
+  for (const auto& s : c.scores) {
+    EXPECT_EQ(s.precision, 1.0);
+    EXPECT_EQ(s.recall, 1.0);
+    EXPECT_EQ(s.f1, 1.0);
+  }
+  EXPECT_NE(toJson(r).find("\"ceiling\": {\"vertices\": 8"), std::string::npos);
+  EXPECT_NE(toTable(r).find("ceiling (m = 8)"), std::string::npos);
+  // Without the option there is no ceiling.
+  opt.ceiling_vertices = 0;
+  EXPECT_FALSE(evaluate(opt).strands->ceiling);
+}
+
+TEST(Eval, CeilingOfTightCurlsNeedsMoreVertices) {
+  // Helices (radius 1 cm, 1 cm a turn, 3 turns, 19 cm of hair) rooted on a 4 x 4 grid of
+  // vertices 3 cm apart: 7 edges cut each 0.43 turn of curl short (a chord's middle 8 mm
+  // inside the curl, its ends 77 deg off the curl's tangent), 63 edges follow it within
+  // 0.1 mm and 9 deg.
+  TempDir d;
+  std::filesystem::create_directories(d / "truth");
+  std::filesystem::create_directories(d / "out/stages");
+  TriMesh growth;
+  std::vector<TriMesh::VertexHandle> vh;
+  Strands truth;
+  const double r = 1.0, pitch = 1.0, turns = 3;
+  for (int j = 0; j < 4; ++j)
+    for (int i = 0; i < 4; ++i) {
+      const Eigen::Vector3f root(3.f * i, 0, 3.f * j);
+      vh.push_back(growth.add_vertex(TriMesh::Point(root.x(), root.y(), root.z())));
+      std::vector<Eigen::Vector3f> p;
+      for (int k = 0; k <= 600; ++k) {
+        const double a = 2 * M_PI * turns * k / 600;
+        p.push_back(root + Eigen::Vector3f(float(r * (std::cos(a) - 1)),
+                                           float(-pitch * a / (2 * M_PI)), float(r * std::sin(a))));
+      }
+      truth.add(p);
+    }
+  for (int j = 0; j < 3; ++j)
+    for (int i = 0; i < 3; ++i) {
+      const int a = 4 * j + i;
+      growth.add_face(vh[a], vh[a + 4], vh[a + 1]);
+      growth.add_face(vh[a + 1], vh[a + 4], vh[a + 5]);
+    }
+  writeUscData(d / "truth/strands.data", truth);
+  writeStrands(d / "out/stages/strands.hgs", truth);
+  writeMesh(d / "out/stages/growth.obj", growth);
+  Options opt;
+  opt.truth_dir = d / "truth";
+  opt.result_dir = d / "out";
+  opt.ceiling_vertices = 8;
+  const Report r8 = evaluate(opt);
+  opt.ceiling_vertices = 64;
+  const Report r64 = evaluate(opt);
+  ASSERT_TRUE(r8.strands && r8.strands->ceiling && r64.strands && r64.strands->ceiling);
+  const auto &c8 = r8.strands->ceiling->scores, &c64 = r64.strands->ceiling->scores;
+  for (size_t t = 0; t < 3; ++t) EXPECT_GT(c64[t].f1, 0.95) << t;
+  EXPECT_LT(c8[1].f1, 0.3);
+  EXPECT_LT(c8[1].precision, 0.3);
+  // Both pick the true strands themselves.
+  EXPECT_EQ(r8.strands->ceiling->distinct, 16u);
+  EXPECT_LT(r8.strands->ceiling->root_offset.max, 1e-6);
+}

@@ -15,12 +15,15 @@ void usage() {
   std::fprintf(stderr,
                "usage: hairgraph-eval --truth DIR --result DIR [--json FILE] [--growth FILE.obj]\n"
                "                      [--excursion CM] [--u-depth CM] [--truth-frame] [-v]\n"
+               "                      [--ceiling [M]]\n"
                "  DIR of --truth: a capture's truth/ folder (or the capture, holding truth/)\n"
                "  DIR of --result: a run's --out folder (or its stages/ folder)\n"
                "  --excursion: guides leaving the true hair volume by more are counted (2 cm)\n"
                "  --u-depth: fall and rise of a U-shaped guide (2 cm)\n"
                "  --truth-frame: compare strands in the truth's frame, through both poses (hair\n"
-               "                 grown on a head other than the template: real models)\n");
+               "                 grown on a head other than the template: real models)\n"
+               "  --ceiling [M]: also score the ceiling guides, for each growth-mesh vertex the\n"
+               "                 true strand rooted nearest, resampled to M vertices (8)\n");
 }
 }  // namespace
 
@@ -58,7 +61,21 @@ int main(int argc, char** argv) {
       opt.growth_mesh = value();
     else if (a == "--truth-frame")
       opt.truth_frame = true;
-    else if (a == "--excursion")
+    else if (a == "--ceiling") {
+      opt.ceiling_vertices = 8;
+      // The count is optional: taken when the next argument is a whole number.
+      if (i + 1 < argc && argv[i + 1][0] >= '0' && argv[i + 1][0] <= '9') {
+        const std::string v = argv[++i];
+        char* end = nullptr;
+        const long m = std::strtol(v.c_str(), &end, 10);
+        if (*end || m < 2 || m > 1024) {
+          std::fprintf(stderr, "hairgraph-eval: --ceiling needs a vertex count 2..1024, not '%s'\n",
+                       v.c_str());
+          return 2;
+        }
+        opt.ceiling_vertices = int(m);
+      }
+    } else if (a == "--excursion")
       opt.excursion_limit_cm = number();
     else if (a == "--u-depth")
       opt.u_depth_cm = number();

@@ -30,6 +30,13 @@ struct Strands {
   }
 };
 
+/// Resamples a polyline to m points spaced equally along its arc length (m-1 equal edges);
+/// the first and last points are kept (the export node's guides, hairgraph-eval's ceiling). A
+/// polyline of zero length (or one point) becomes a straight stub of `stub_length` along `stub_dir`
+/// from its first point.
+std::vector<Eigen::Vector3f> resamplePolyline(const Eigen::Vector3f* pts, size_t n, int m,
+                                              const Eigen::Vector3f& stub_dir, float stub_length);
+
 Strands readStrands(const std::string& path);
 void writeStrands(const std::string& path, const Strands& s);
 /// PLY polylines (vertices + edges), for viewers.
