@@ -297,7 +297,7 @@ def main():
             "error; orient3d = median error on the hull's outer voxels; pose rot = rotation error of the",
             "estimated pose; time = cold run of the default graph (wall clock on a busy machine). Strands",
             "are scored against a uniform subsample of the true strands (every k-th, `--truth-strands`).",
-            "Ceiling = the best the guide format allows: for each growth-mesh vertex the true strand",
+            "Ceiling = the truth in the guide format: for each growth-mesh vertex the true strand",
             "rooted nearest, pinned on it and resampled to %d vertices, scored the same way" % CEILING_VERTICES,
             "(`hairgraph-eval --ceiling`; real models: in the truth frame, vertices placed by our pose).",
             "", md, ""]

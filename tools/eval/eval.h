@@ -126,9 +126,11 @@ DistanceStats stats(std::vector<double> v);
 /// Distance from each strand's root to the nearest point of the mesh's triangles.
 DistanceStats rootDistance(const Strands& s, const TriMesh& mesh);
 
-/// The best guides the guide format allows: for every growth-mesh vertex (`vertices`, in the
-/// frame the truth is scored in), the true strand whose root is nearest, its root pinned on
-/// the vertex and resampled to m points (m - 1 equal edges) as the export node does.
+/// The truth in the guide format ("ceiling" guides): for every growth-mesh vertex (`vertices`,
+/// in the frame the truth is scored in), the true strand whose root is nearest, its root pinned
+/// on the vertex and resampled to m points (m - 1 equal edges) as the export node does. What
+/// perfect guides would score, where the strands' shape survives m vertices (tight curls do
+/// not: there other guides can score more).
 struct CeilingGuides {
   Strands guides;              ///< one per vertex, m points each
   std::vector<size_t> chosen;  ///< per vertex, the index of its true strand
@@ -240,8 +242,8 @@ struct Options {
   double excursion_limit_cm = 2;  ///< guides leaving the true volume by more are counted
   double u_depth_cm = 2;          ///< fall and rise of a U-shape
   unsigned seed = 1;
-  /// > 0: also score the ceiling guides of this many vertices (ceilingGuides), i.e. what the
-  /// best guides of the guide format would score; needs the growth mesh (one vertex per guide).
+  /// > 0: also score the ceiling guides of this many vertices (ceilingGuides: the truth in the
+  /// guide format); needs the growth mesh.
   int ceiling_vertices = 0;
   bool verbose = false;  ///< stage timings on stderr
 };
