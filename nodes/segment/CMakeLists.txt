@@ -6,3 +6,9 @@ hairgraph_add_node(NAME segment
                    LIBS dlib::dlib yaml-cpp)
 add_dependencies(segment_test hairgraph_node_segment)  # the plugin test loads the plugin
 add_dependencies(hairgraph_node_segment hairgraph_dlib_models)  # loads the decoded detector
+
+# Segmentation on views rendered by tools/synth's library (the curly capture's profiles).
+add_executable(segment_capture_test segment_capture_test.cpp)
+target_link_libraries(segment_capture_test PRIVATE hairgraph_segment hairgraph_synth GTest::gtest_main)
+gtest_discover_tests(segment_capture_test WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 60
+                     PROPERTIES LABELS segment)

@@ -29,6 +29,10 @@ constexpr float kCoverageMinContrast = 1e-3f;  ///< squared linear RGB distance 
 constexpr int kCoveragePasses = 2;
 /// Detail energy (mean |grey - blur|) that skin and plain clothes stay under.
 constexpr double kMaxSmoothDetail = 2.0;
+// Colour check against the user's strokes (tuned on the synthetic curly capture, see README).
+constexpr float kColourGate = 3.0f;     ///< "near" a colour model: within 3 cluster spreads
+constexpr double kColourOverlap = 0.1;  ///< max share of one stroke kind near the other's model
+constexpr int kColourMinSamples = 200;  ///< fewer stroke pixels of either kind: no check
 
 /// Largest detected face (image coordinates), or an empty rect. Retries on a 2x image when
 /// the face is small.
@@ -218,6 +222,50 @@ using namespace detail;
 void warmLabTables() {
   cv::Mat lab;
   cv::cvtColor(cv::Mat(1, 1, CV_32FC3, cv::Scalar(0.5f, 0.5f, 0.5f)), lab, cv::COLOR_BGR2Lab);
+}
+
+cv::Mat offHairColour(const cv::Mat& bgr, const cv::Mat& hair_samples, const cv::Mat& other_samples,
+                      const cv::Mat& candidates) {
+  cv::Mat out = cv::Mat::zeros(bgr.size(), CV_8U);
+  if (hair_samples.empty() || other_samples.empty() ||
+      cv::countNonZero(hair_samples) < kColourMinSamples ||
+      cv::countNonZero(other_samples) < kColourMinSamples)
+    return out;
+  const cv::Mat lab = toLab(bgr);
+  auto model = [&](const cv::Mat& where) {
+    std::vector<cv::Vec3f> samples;
+    for (int y = 0; y < bgr.rows; ++y)
+      for (int x = 0; x < bgr.cols; ++x)
+        if (where.at<uint8_t>(y, x)) samples.push_back(lab.at<cv::Vec3f>(y, x));
+    return fitColours(samples, 5, 2.5f);
+  };
+  const ColourModel hair = model(hair_samples), other = model(other_samples);
+  if (hair.empty() || other.empty()) return out;
+  // Only where the two kinds of stroke tell different colours: brown hair beside skin
+  // differs from it in lightness only, and there GrabCut's models are the better judge.
+  int hair_n = 0, hair_near_other = 0, other_n = 0, other_near_hair = 0;
+  for (int y = 0; y < bgr.rows; ++y)
+    for (int x = 0; x < bgr.cols; ++x) {
+      const cv::Vec3f c = lab.at<cv::Vec3f>(y, x);
+      if (hair_samples.at<uint8_t>(y, x)) {
+        ++hair_n;
+        hair_near_other += other.distance(c) < kColourGate;
+      } else if (other_samples.at<uint8_t>(y, x)) {
+        ++other_n;
+        other_near_hair += hair.distance(c) < kColourGate;
+      }
+    }
+  if (hair_near_other > kColourOverlap * hair_n || other_near_hair > kColourOverlap * other_n)
+    return out;
+  for (int y = 0; y < bgr.rows; ++y)
+    for (int x = 0; x < bgr.cols; ++x) {
+      if (!candidates.at<uint8_t>(y, x)) continue;
+      const cv::Vec3f c = lab.at<cv::Vec3f>(y, x);
+      const float d_hair = hair.distance(c), d_other = other.distance(c);
+      if (d_hair > kColourGate && d_other < kColourGate && d_other < d_hair)
+        out.at<uint8_t>(y, x) = 255;
+    }
+  return out;
 }
 
 /// Drops the mask's boundary pixels that are less than half hair: each pixel's (slightly
@@ -648,6 +696,7 @@ SegmentResult segmentHair(const cv::Mat& bgr, const StrokeLabels& labels,
   } else {
     trimap = cv::Mat(bgr.size(), CV_8U, cv::Scalar(cv::GC_PR_BGD));
   }
+  const cv::Mat auto_labels = trimap.clone();
   const bool have_strokes = !labels.empty();
   if (have_strokes) {
     if (labels.hair.size() != bgr.size() && !labels.hair.empty())
@@ -704,6 +753,14 @@ SegmentResult segmentHair(const cv::Mat& bgr, const StrokeLabels& labels,
     mask &= ~drop;
   }
   // GrabCut's smoothness gives the hair the sparse strands and strand shadows next to it.
+  if (have_strokes && options.auto_guess && !labels.hair.empty() && !labels.not_hair.empty()) {
+    // The texture cue takes skin for hair where it is speckled or under frizz (a curly
+    // profile's face), and GrabCut keeps it when it started as hair: what is far from the
+    // colours of the user's hair strokes and near those of their not-hair strokes on the
+    // figure (off the plain background) is not hair.
+    const cv::Mat other = labels.not_hair & (auto_labels != cv::GC_BGD);
+    mask.setTo(0, offHairColour(bgr, labels.hair, other, mask & (trimap != cv::GC_FGD)));
+  }
   mask = refineByCoverage(bgr, mask, trimap == cv::GC_FGD);
   // Specks far from the hair are GrabCut noise; hair's own holes stay.
   mask = keepLargeComponents(mask, 0.02);

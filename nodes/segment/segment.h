@@ -90,6 +90,15 @@ bool faceMayShow(double azimuth_deg);
 /// so that a caller can have it done on another thread ahead of segmentHair.
 void warmLabTables();
 
+/// Colour check of a mask against the user's strokes: colour models (k-means in Lab) of the
+/// hair (`hair_samples`: the user's hair strokes) and of what is not hair on the figure
+/// (`other_samples`); returns the `candidates` pixels farther than 3 cluster spreads from
+/// the hair's colours and nearer than that (and nearer than to the hair) to the other
+/// colours. Returns no pixel when either sample has fewer than 200 pixels or the two
+/// overlap (more than 10 % of one sample within 3 spreads of the other's model).
+cv::Mat offHairColour(const cv::Mat& bgr, const cv::Mat& hair_samples, const cv::Mat& other_samples,
+                      const cv::Mat& candidates);
+
 /// Segments hair in an 8-bit BGR photo (working size). `labels` may be empty (no strokes).
 SegmentResult segmentHair(const cv::Mat& bgr, const StrokeLabels& labels,
                           const SegmentOptions& options);

@@ -216,6 +216,42 @@ TEST(Segment, BadMasks) {
   EXPECT_THROW(segmentHair(cv::Mat(100, 80, CV_8UC3, cv::Scalar(1, 2, 3)), l, opt), Error);
 }
 
+// The colour check drops what is near the not-hair strokes' colours and far from the hair
+// strokes' ones, and nothing when the two kinds of stroke sample the same colours.
+TEST(Segment, OffHairColourFollowsTheStrokes) {
+  const int W = 200, H = 100;
+  cv::Mat img(H, W, CV_8UC3);
+  cv::RNG rng(3);
+  const cv::Vec3b hair(40, 50, 60), skin(120, 160, 210);  // BGR: dark brown, light skin
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      const cv::Vec3b base = x < W / 2 ? hair : skin;
+      const int d = rng.uniform(-6, 7);
+      img.at<cv::Vec3b>(y, x) = cv::Vec3b(cv::saturate_cast<uint8_t>(base[0] + d),
+                                          cv::saturate_cast<uint8_t>(base[1] + d),
+                                          cv::saturate_cast<uint8_t>(base[2] + d));
+    }
+  cv::Mat hair_strokes = cv::Mat::zeros(H, W, CV_8U), skin_strokes = hair_strokes.clone();
+  cv::line(hair_strokes, {10, 50}, {80, 50}, 255, 5);
+  cv::line(skin_strokes, {120, 50}, {190, 50}, 255, 5);
+  const cv::Mat all(H, W, CV_8U, cv::Scalar(255));
+  const cv::Mat dropped = offHairColour(img, hair_strokes, skin_strokes, all);
+  EXPECT_EQ(cv::countNonZero(dropped.colRange(0, W / 2)), 0);
+  EXPECT_GT(cv::countNonZero(dropped.colRange(W / 2, W)), 0.99 * H * W / 2);
+  // Only candidates are dropped.
+  cv::Mat some = cv::Mat::zeros(H, W, CV_8U);
+  some.colRange(W / 2, W / 2 + 10).setTo(255);
+  EXPECT_EQ(cv::countNonZero(offHairColour(img, hair_strokes, skin_strokes, some)), 10 * H);
+  // Not-hair strokes that also sample the hair's colour: the colours do not tell, no drop.
+  cv::Mat mixed = skin_strokes.clone();
+  cv::line(mixed, {10, 80}, {80, 80}, 255, 5);
+  EXPECT_EQ(cv::countNonZero(offHairColour(img, hair_strokes, mixed, all)), 0);
+  // Too few stroke pixels: no drop.
+  cv::Mat dab = cv::Mat::zeros(H, W, CV_8U);
+  cv::circle(dab, {150, 20}, 3, 255, cv::FILLED);
+  EXPECT_EQ(cv::countNonZero(offHairColour(img, hair_strokes, dab, all)), 0);
+}
+
 TEST(Segment, BrightnessPresets) {
   cv::Mat img(10, 10, CV_8UC3, cv::Scalar(60, 60, 60));
   EXPECT_GT(applyBrightness(img, Brightness::Brighten).at<cv::Vec3b>(0, 0)[0], 60);
