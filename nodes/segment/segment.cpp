@@ -752,7 +752,6 @@ SegmentResult segmentHair(const cv::Mat& bgr, const StrokeLabels& labels,
     cv::Mat drop = mask & ~support & (trimap != cv::GC_FGD);
     mask &= ~drop;
   }
-  // GrabCut's smoothness gives the hair the sparse strands and strand shadows next to it.
   if (have_strokes && options.auto_guess && !labels.hair.empty() && !labels.not_hair.empty()) {
     // The texture cue takes skin for hair where it is speckled or under frizz (a curly
     // profile's face), and GrabCut keeps it when it started as hair: what is far from the
@@ -761,6 +760,7 @@ SegmentResult segmentHair(const cv::Mat& bgr, const StrokeLabels& labels,
     const cv::Mat other = labels.not_hair & (auto_labels != cv::GC_BGD);
     mask.setTo(0, offHairColour(bgr, labels.hair, other, mask & (trimap != cv::GC_FGD)));
   }
+  // GrabCut's smoothness gives the hair the sparse strands and strand shadows next to it.
   mask = refineByCoverage(bgr, mask, trimap == cv::GC_FGD);
   // Specks far from the hair are GrabCut noise; hair's own holes stay.
   mask = keepLargeComponents(mask, 0.02);
