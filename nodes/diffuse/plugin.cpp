@@ -6,6 +6,8 @@
 #include <hairgraph/mesh.h>
 #include <hairgraph/node.h>
 
+#include <tbb/parallel_invoke.h>
+
 #include <cmath>
 #include <filesystem>
 
@@ -64,11 +66,14 @@ void run(NodeContext& ctx) {
   p.tolerance = ctx.params().getFloat("tolerance");
   p.largest = ctx.params().getString("eigenvector") == "largest";
   p.max_escapes = int(ctx.params().getInt("max_escapes"));
-  GridSet grid = readGrids(ctx.input("grid"));
+  GridSet grid;
+  TriMesh growth, head;
+  // Three files, on both cores (a re-segmenting rerun has nothing else to run meanwhile).
+  tbb::parallel_invoke([&] { grid = readGrids(ctx.input("grid")); },
+                       [&] { growth = readMesh(ctx.input("growth")); },
+                       [&] { head = readMesh(ctx.input("head")); });
   const auto& hull = grid.scalar("hull");
   const auto& orient = grid.vector("orientation");
-  TriMesh growth = readMesh(ctx.input("growth"));
-  TriMesh head = readMesh(ctx.input("head"));
   if (growth.n_faces() == 0)
     throw Error("diffuse: growth mesh " + ctx.input("growth") + " has no faces");
   ctx.progress(0.1, "diffusing");

@@ -1,4 +1,5 @@
 // trace node: growth-mesh roots + orientation grid -> one guide strand per vertex.
+#include <tbb/parallel_invoke.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -81,22 +82,29 @@ void run(NodeContext& ctx) {
     ctx.warn(
         "bend_deg > theta_max: where the field at a root is the growth-mesh normal (as "
         "diffuse seeds it) the first step is uncertain and many roots get 2-point strands");
-  const GridSet grids = readGrids(ctx.input("grid"));
-  TriMesh mesh = readMesh(ctx.input("growth"));
-  if (mesh.n_vertices() == 0) throw Error(ctx.input("growth") + ": growth mesh has no vertices");
+  // The grid file is read on one core while the other reads the meshes and masks and
+  // rasterises the head into each view (a re-segmenting rerun has nothing else to run).
+  GridSet grids;
+  TriMesh mesh;
+  MaskSet masks;
+  tbb::parallel_invoke([&] { grids = readGrids(ctx.input("grid")); },
+                       [&] {
+                         mesh = readMesh(ctx.input("growth"));
+                         if (mesh.n_vertices() == 0)
+                           throw Error(ctx.input("growth") + ": growth mesh has no vertices");
+                         if (tp.mask_views > 0 && ctx.hasInput("masks")) {
+                           TriMesh head;
+                           if (ctx.hasInput("head")) head = readMesh(ctx.input("head"));
+                           const bool with_head = head.n_faces() > 0;
+                           std::vector<std::pair<Camera, cv::Mat>> views;
+                           for (const ViewMask& v : readViewMasks(ctx, "trace"))
+                             views.emplace_back(v.camera, v.mask);
+                           masks.addAll(views, with_head ? &head : nullptr);
+                         }
+                       });
   std::vector<Eigen::Vector3d> roots, normals;
   rootsFromMesh(mesh, roots, normals);
   ctx.progress(0.1, "tracing " + std::to_string(roots.size()) + " strands");
-
-  MaskSet masks;
-  if (tp.mask_views > 0 && ctx.hasInput("masks")) {
-    TriMesh head;
-    if (ctx.hasInput("head")) head = readMesh(ctx.input("head"));
-    const bool with_head = head.n_faces() > 0;
-    std::vector<std::pair<Camera, cv::Mat>> views;
-    for (const ViewMask& v : readViewMasks(ctx, "trace")) views.emplace_back(v.camera, v.mask);
-    masks.addAll(views, with_head ? &head : nullptr);
-  }
 
   const OrientationField field(grids, tp.depth_max > 0);
   TraceStats st;
