@@ -57,6 +57,11 @@ const NodeSpec& spec() {
         paramSpec("depth_max", ParamType::Float, "10", 0, 1000,
                   "depth test: a strand stops before a point deeper in the hull's hair layer "
                   "(voxels; 0 = off)"),
+        paramSpec("slide_steps", ParamType::Int, "0", 0, 100000,
+                  "depth slide: up to this many steps going too deep are pushed back into the "
+                  "hair layer instead of ending the strand (0 = off)"),
+        paramSpec("slide_max_deg", ParamType::Float, "90", 0, 180,
+                  "depth slide: largest turn of a slid step (degrees)"),
     };
     return n;
   }();
@@ -77,6 +82,8 @@ void run(NodeContext& ctx) {
   tp.mask_views = static_cast<int>(p.getInt("mask_views"));
   tp.mask_margin = p.getFloat("mask_margin");
   tp.depth_max = p.getFloat("depth_max");
+  tp.slide_max_steps = static_cast<int>(p.getInt("slide_steps"));
+  tp.slide_max_deg = p.getFloat("slide_max_deg");
 
   if (tp.bend_deg > tp.theta_max_deg)
     ctx.warn(

@@ -311,6 +311,7 @@ TraceStop traceStrand(const OrientationField& field, const Eigen::Vector3d& p0,
   bool any_certain = false;
   bool left_head = !field.insideHead(p0);
   TraceStop why = TraceStop::MaxLength;
+  int slides = 0;  // steps pushed back into the hair layer (depth slide)
   UncertainCause streak = UncertainCause::None;  // what began the current uncertain run
   for (size_t i = 0; i < max_steps; ++i) {
     // Rule 1 (and the optional head test): outside => uncertain, whatever rule 4 says.
@@ -348,7 +349,30 @@ TraceStop traceStrand(const OrientationField& field, const Eigen::Vector3d& p0,
       dir = d_prev;
       if (streak == UncertainCause::None) streak = now;
     }
-    const Eigen::Vector3d next = p + delta * dir;
+    Eigen::Vector3d next = p + delta * dir;
+    if (depth_test && slides < params.slide_max_steps && field.depth(next) > params.depth_max) {
+      // Slide: move the step's end down the depth gradient until it is back in the layer.
+      Eigen::Vector3d q = next;
+      for (int it = 0; it < 8 && field.depth(q) > params.depth_max; ++it) {
+        Eigen::Vector3d g;
+        for (int a = 0; a < 3; ++a) {
+          Eigen::Vector3d e = Eigen::Vector3d::Zero();
+          e[a] = voxel;
+          g[a] = field.depth(q + e) - field.depth(q - e);
+        }
+        g.y() = 0;  // out through the slice: hair slides over the body, not back up
+        if (g.squaredNorm() < 1e-12) break;
+        q -= g.normalized() * std::max(0.5, field.depth(q) - params.depth_max) * voxel;
+      }
+      const Eigen::Vector3d slid = q - p;
+      if (field.depth(q) <= params.depth_max && slid.norm() > 1e-9 &&
+          slid.normalized().dot(dir) >= std::cos(params.slide_max_deg * M_PI / 180.0)) {
+        // A displacement, not a new heading: the strand keeps following the field.
+        ++slides;
+        next = p + delta * slid.normalized();
+        if (field.depth(next) > params.depth_max) next = q;
+      }
+    }
     // Mask test: a point seen off the hair by enough views is not hair, whatever the hull.
     if (mask_test && masks->viewsOff(next, margin) >= params.mask_views) {
       why = TraceStop::Masks;

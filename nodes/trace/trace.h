@@ -32,6 +32,12 @@ struct TraceParams {
   /// Depth test (ours): a strand stops before a point deeper than this in the hull
   /// (OrientationField::depth, voxels; 0 = off).
   double depth_max = 0.0;
+  /// Depth slide (ours): up to this many steps that would go deeper than depth_max are moved
+  /// out through their horizontal slice, down the depth gradient, back into the hair layer
+  /// (hair lying on a body the hull cannot see) instead of ending the strand; the heading
+  /// stays the field's. 0 = off (the default graph's choice, see the README).
+  int slide_max_steps = 0;
+  double slide_max_deg = 90;  ///< largest angle between a slid step and the field's
 };
 
 /// Why a strand stopped (for statistics).

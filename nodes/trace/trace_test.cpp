@@ -331,6 +331,46 @@ TEST(TraceDepth, StrandRunningIntoASolidSliceStops) {
   EXPECT_LT(out.back().x(), 6.5 + 1e-4);
 }
 
+TEST(TraceDepth, SlideCarriesAStrandDownTheLayerInsteadOfIntoTheCore) {
+  // Hair hanging down a thin wall onto a wide block (long hair onto the shoulders, whose
+  // hull is solid): field straight down, the root on top of the wall (x 8..12), 8 voxels in
+  // from the block's x = 2 side. With depth_max 5 the strand stops on entering the block; with
+  // the slide it is pushed out toward that side until it is back in the 5-voxel layer, then
+  // follows the field down the side to the bottom, every point within the limit.
+  const int n = 41;
+  auto hull = [](const Vector3d& c) {
+    const bool z = c.z() >= 2 && c.z() <= 38;
+    const bool wall = c.x() >= 8 && c.x() <= 12 && c.y() > 20 && c.y() <= 38;
+    const bool block = c.x() >= 2 && c.x() <= 38 && c.y() >= 2 && c.y() <= 20;
+    return z && (wall || block);
+  };
+  const GridSet g = makeGrid(
+      n, 1.0, [](const Vector3d&) { return Vector3d(0, -1, 0); }, hull);
+  const OrientationField f(g, true);
+  TraceParams p = rawParams();
+  p.bend_deg = 0;
+  p.depth_max = 5;
+  const Vector3d root(10, 38, 20), normal(0, -1, 0);
+  std::vector<Vector3f> out;
+  EXPECT_EQ(traceStrand(f, root, normal, p, out), TraceStop::Depth);
+  EXPECT_GT(out.back().y(), 18);
+  p.slide_max_steps = 100;
+  EXPECT_NE(traceStrand(f, root, normal, p, out), TraceStop::Depth);
+  EXPECT_LT(out.back().y(), 6);  // reached the bottom of the block
+  for (const auto& q : out) {
+    EXPECT_LE(f.depth(q.cast<double>()), 5.0);
+    EXPECT_GE(q.x(), 2.0);  // slid toward the near side, never out of the hull
+    EXPECT_NEAR(q.z(), 20.0, 1e-4);
+  }
+  EXPECT_LT(out.back().x(), 7.5);
+  // Below the slide the strand runs straight down again: it follows the field, not the push.
+  const size_t k = out.size() - 3;
+  EXPECT_NEAR((out[k + 1] - out[k]).normalized().y(), -1.0, 1e-4);
+  // A budget of one slid step is spent before the strand is back in the layer: it stops.
+  p.slide_max_steps = 1;
+  EXPECT_EQ(traceStrand(f, root, normal, p, out), TraceStop::Depth);
+}
+
 TEST(TraceMasks, StrandLeavingAKnownMaskStops) {
   // Two views (front, side) of a 100 x 100 image, nominal cameras (world = pixels, image
   // centre at the origin); hair where x < 10 in the front view and everywhere in the side
