@@ -696,8 +696,12 @@ SegmentResult segmentHair(const cv::Mat& bgr, const StrokeLabels& labels,
   } else {
     trimap = cv::Mat(bgr.size(), CV_8U, cv::Scalar(cv::GC_PR_BGD));
   }
-  const cv::Mat auto_labels = trimap.clone();
   const bool have_strokes = !labels.empty();
+  // The colour check below samples not-hair strokes on the figure only: where the automatic
+  // guess did not already call it background.
+  const bool colour_check =
+      have_strokes && options.auto_guess && !labels.hair.empty() && !labels.not_hair.empty();
+  const cv::Mat on_figure = colour_check ? cv::Mat(trimap != cv::GC_BGD) : cv::Mat();
   if (have_strokes) {
     if (labels.hair.size() != bgr.size() && !labels.hair.empty())
       throw Error("segment[" + options.view + "]: stroke labels do not match the photo size");
@@ -752,12 +756,12 @@ SegmentResult segmentHair(const cv::Mat& bgr, const StrokeLabels& labels,
     cv::Mat drop = mask & ~support & (trimap != cv::GC_FGD);
     mask &= ~drop;
   }
-  if (have_strokes && options.auto_guess && !labels.hair.empty() && !labels.not_hair.empty()) {
+  if (colour_check) {
     // The texture cue takes skin for hair where it is speckled or under frizz (a curly
     // profile's face), and GrabCut keeps it when it started as hair: what is far from the
     // colours of the user's hair strokes and near those of their not-hair strokes on the
     // figure (off the plain background) is not hair.
-    const cv::Mat other = labels.not_hair & (auto_labels != cv::GC_BGD);
+    const cv::Mat other = labels.not_hair & on_figure;
     mask.setTo(0, offHairColour(bgr, labels.hair, other, mask & (trimap != cv::GC_FGD)));
   }
   // GrabCut's smoothness gives the hair the sparse strands and strand shadows next to it.

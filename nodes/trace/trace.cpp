@@ -299,6 +299,7 @@ TraceStop traceStrand(const OrientationField& field, const Eigen::Vector3d& p0,
   const bool mask_test = masks && !masks->empty() && params.mask_views > 0;
   const double margin = params.mask_margin * voxel;
   const bool depth_test = params.depth_max > 0;
+  const double cos_slide = std::cos(params.slide_max_deg * M_PI / 180.0);
 
   const Eigen::Vector3d bent = bentNormal(n, params.bend_deg);
   out.clear();
@@ -354,19 +355,16 @@ TraceStop traceStrand(const OrientationField& field, const Eigen::Vector3d& p0,
       // Slide: move the step's end down the depth gradient until it is back in the layer.
       Eigen::Vector3d q = next;
       for (int it = 0; it < 8 && field.depth(q) > params.depth_max; ++it) {
-        Eigen::Vector3d g;
-        for (int a = 0; a < 3; ++a) {
-          Eigen::Vector3d e = Eigen::Vector3d::Zero();
-          e[a] = voxel;
-          g[a] = field.depth(q + e) - field.depth(q - e);
-        }
-        g.y() = 0;  // out through the slice: hair slides over the body, not back up
+        // The gradient within the slice only: hair slides over the body, not back up.
+        const Eigen::Vector3d ex(voxel, 0, 0), ez(0, 0, voxel);
+        const Eigen::Vector3d g(field.depth(q + ex) - field.depth(q - ex), 0,
+                                field.depth(q + ez) - field.depth(q - ez));
         if (g.squaredNorm() < 1e-12) break;
         q -= g.normalized() * std::max(0.5, field.depth(q) - params.depth_max) * voxel;
       }
       const Eigen::Vector3d slid = q - p;
       if (field.depth(q) <= params.depth_max && slid.norm() > 1e-9 &&
-          slid.normalized().dot(dir) >= std::cos(params.slide_max_deg * M_PI / 180.0)) {
+          slid.normalized().dot(dir) >= cos_slide) {
         // A displacement, not a new heading: the strand keeps following the field.
         ++slides;
         next = p + delta * slid.normalized();
