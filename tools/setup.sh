@@ -24,7 +24,7 @@ packages=(
   libopenvdb-dev libboost-iostreams-dev libembree-dev libyaml-cpp-dev libtbb-dev libeigen3-dev
   libdlib-dev libblas-dev liblapack-dev libdlib-data
   libgtest-dev libgmock-dev libbenchmark-dev
-  libcli11-dev libfmt-dev libspdlog-dev nlohmann-json3-dev libxxhash-dev libzstd-dev zlib1g-dev python3
+  libcli11-dev libfmt-dev libspdlog-dev nlohmann-json3-dev libxxhash-dev libzstd-dev zlib1g-dev python3 python3-venv
   libcpp-httplib-dev
 )
 
@@ -54,6 +54,15 @@ if [ "$install" = 1 ] && command -v npm >/dev/null; then
   fi
 elif [ "$install" = 1 ]; then
   echo "setup: npm not found: the studio's 3D view and browser tests need 'npm ci' in $web"
+fi
+
+# Pixar's USD for Python (PyPI's usd-core, pinned), so the export tests open our .usda with the
+# real library; Debian has no USD. Best effort: without it that one test skips.
+usd=build/usd-venv
+if [ "$install" = 1 ] && ! { [ -x $usd/bin/python ] && $usd/bin/python -c 'import pxr' 2>/dev/null; }; then
+  echo "setup: installing usd-core 26.11 into $usd (for the USD export test)"
+  { python3 -m venv $usd && $usd/bin/pip install -q --disable-pip-version-check usd-core==26.11; } ||
+    echo "setup: could not install usd-core; the USD export test will skip"
 fi
 
 jobs="$(nproc)"

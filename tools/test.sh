@@ -11,4 +11,7 @@ if command -v npm >/dev/null && { [ ! -f $web/node_modules/.package-lock.json ] 
     [ $web/package-lock.json -nt $web/node_modules/.package-lock.json ]; }; then
   (cd $web && npm ci --no-audit --no-fund --loglevel=error)
 fi
+# Pixar's USD, where tools/setup.sh installed it, for the USD export test.
+[ -n "${HAIRGRAPH_USD_PYTHON:-}" ] || [ ! -x build/usd-venv/bin/python ] ||
+  export HAIRGRAPH_USD_PYTHON="$PWD/build/usd-venv/bin/python"
 ctest --test-dir build --output-on-failure -j "$(nproc)" "$@"
