@@ -3,6 +3,7 @@
 
 #include "hairgraph/fs.h"
 #include "hairgraph/node.h"
+#include "path_util.h"
 
 #include <algorithm>
 #include <cctype>
@@ -54,15 +55,6 @@ void putPoint(std::string& out, const Eigen::Vector3f& p) {
   put<float>(out, p.x());
   put<float>(out, p.y());
   put<float>(out, p.z());
-}
-
-std::string lowerExt(const std::string& path) {
-  const size_t dot = path.find_last_of('.');
-  const size_t slash = path.find_last_of('/');
-  if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return "";
-  std::string e = path.substr(dot + 1);
-  for (char& c : e) c = char(std::tolower(static_cast<unsigned char>(c)));
-  return e;
 }
 
 }  // namespace
@@ -264,7 +256,7 @@ TfxHair readTfx(const std::string& path) {
 }
 
 Strands readHairFile(const std::string& path) {
-  const std::string e = lowerExt(path);
+  const std::string e = detail::lowerExt(path);
   if (e == "data") return readUscData(path);
   if (e == "hair") return readCyHair(path).strands;
   if (e == "tfx") return readTfx(path).strands;

@@ -3,6 +3,7 @@
 
 #include "hairgraph/fs.h"
 #include "hairgraph/node.h"
+#include "path_util.h"
 
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
@@ -21,15 +22,6 @@ namespace {
 bool isFloatType(OIIO::TypeDesc t) {
   return t.basetype == OIIO::TypeDesc::FLOAT || t.basetype == OIIO::TypeDesc::HALF ||
          t.basetype == OIIO::TypeDesc::DOUBLE;
-}
-
-std::string lowerExt(const std::string& path) {
-  const size_t dot = path.find_last_of('.');
-  const size_t slash = path.find_last_of('/');
-  if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return "";
-  std::string e = path.substr(dot + 1);
-  for (char& c : e) c = char(std::tolower(static_cast<unsigned char>(c)));
-  return e;
 }
 
 // Converts n interleaved channels to OpenCV's order: RGB -> BGR, RGBA -> BGRA.
@@ -121,7 +113,7 @@ cv::Mat readMask(const std::string& path) {
 
 void writeImage(const std::string& path, const cv::Mat& img) {
   if (img.empty()) throw Error(path + ": refusing to write an empty image");
-  const std::string ext = lowerExt(path);
+  const std::string ext = detail::lowerExt(path);
   if (ext.empty()) throw Error(path + ": no file extension to choose the image format");
   cv::Mat m = img;
   if (m.depth() != CV_8U && m.depth() != CV_32F) {

@@ -6,6 +6,7 @@
 
 #include "hairgraph/fs.h"
 #include "hairgraph/node.h"
+#include "path_util.h"
 
 #include <sys/stat.h>
 
@@ -21,15 +22,6 @@
 namespace hairgraph {
 
 namespace {
-
-std::string lowerExt(const std::string& path) {
-  const size_t dot = path.find_last_of('.');
-  const size_t slash = path.find_last_of('/');
-  if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return "";
-  std::string e = path.substr(dot + 1);
-  for (char& c : e) c = char(std::tolower(static_cast<unsigned char>(c)));
-  return e;
-}
 
 void quietLog() {
   static const bool once = [] {
@@ -67,7 +59,7 @@ bool normalsLookSet(const TriMesh& m) {
 namespace {
 
 TriMesh readMeshFile(const std::string& path) {
-  const std::string ext = lowerExt(path);
+  const std::string ext = detail::lowerExt(path);
   if (ext != "obj" && ext != "ply" && ext != "off" && ext != "stl" && ext != "om")
     throw Error(path + ": unknown mesh format '." + ext + "' (OBJ, PLY or OFF)");
   if (!std::ifstream(path)) throw Error(path + ": cannot open mesh");
@@ -135,7 +127,7 @@ TriMesh readMesh(const std::string& path) {
 }
 
 void writeMesh(const std::string& path, const TriMesh& mesh) {
-  const std::string ext = lowerExt(path);
+  const std::string ext = detail::lowerExt(path);
   if (ext != "obj" && ext != "ply" && ext != "off")
     throw Error(path + ": cannot write mesh format '." + ext + "' (OBJ or PLY)");
   quietLog();
