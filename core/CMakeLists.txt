@@ -4,14 +4,18 @@
 #   never needs the heavy image and grid libraries (OpenCV, OpenImageIO, OpenVDB pull in
 #   about 250 shared libraries whose symbol binding alone took 0.3 s per process).
 # - hairgraph_core: the data types and their file forms (images, grids, meshes, strands,
-#   ...), on top of the runtime; what node plugins and tools link.
+#   ...), on top of the runtime; what node plugins and tools link. It reads and writes 8-bit
+#   PNG, JPEG and EXR itself (libpng, libjpeg, OpenEXR).
+# - hairgraph_oiio: every other image format through OpenImageIO, a module core loads with
+#   dlopen on the first such file. Linked into core, OpenImageIO made each plugin process bind
+#   its ~260 shared libraries (0.2-0.4 s, before the first node could start).
 # Every other core/*.cpp that is not a *_test.cpp is part of hairgraph_core; every *_test.cpp
 # is a test in core_test.
 set(_runtime_src cache.cpp capture.cpp fs.cpp graph.cpp params.cpp plugin.cpp runner.cpp)
 list(TRANSFORM _runtime_src PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/)
 file(GLOB _core_src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 file(GLOB _core_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
-list(REMOVE_ITEM _core_src ${_core_tests} ${_runtime_src} "")
+list(REMOVE_ITEM _core_src ${_core_tests} ${_runtime_src} ${CMAKE_CURRENT_SOURCE_DIR}/oiio_module.cpp "")
 
 add_library(hairgraph_runtime SHARED ${_runtime_src})
 target_include_directories(hairgraph_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
@@ -19,10 +23,18 @@ target_include_directories(hairgraph_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/
 target_link_libraries(hairgraph_runtime PUBLIC yaml-cpp TBB::tbb Threads::Threads ${CMAKE_DL_LIBS}
                                         PRIVATE xxhash)
 
+add_library(hairgraph_oiio SHARED oiio_module.cpp)
+target_link_libraries(hairgraph_oiio PRIVATE OpenImageIO::OpenImageIO opencv_core opencv_imgproc)
+target_include_directories(hairgraph_oiio PRIVATE ${OpenCV_INCLUDE_DIRS})
+set_target_properties(hairgraph_oiio PROPERTIES CXX_VISIBILITY_PRESET hidden
+                                                VISIBILITY_INLINES_HIDDEN ON)
+
 add_library(hairgraph_core SHARED ${_core_src})
 target_link_libraries(hairgraph_core PUBLIC
-  hairgraph_runtime ${OpenCV_LIBS} OpenImageIO::OpenImageIO OpenMeshCore OpenMeshTools
-  OpenVDB::openvdb Eigen3::Eigen PRIVATE xxhash)
+  hairgraph_runtime ${OpenCV_LIBS} OpenMeshCore OpenMeshTools OpenVDB::openvdb Eigen3::Eigen
+  PRIVATE xxhash PNG::PNG JPEG::JPEG OpenEXR::OpenEXR)
+# Loaded at run time, next to core: built whenever core is.
+add_dependencies(hairgraph_core hairgraph_oiio)
 target_include_directories(hairgraph_core PUBLIC ${OpenCV_INCLUDE_DIRS})
 # GCC 12 reports -Wmaybe-uninitialized inside OpenMesh (PropertyT<Vec3d>::push_back of an
 # uninitialised VectorT) and Eigen wherever they are inlined; pragmas cannot reach those
@@ -33,7 +45,13 @@ target_compile_definitions(hairgraph_core PUBLIC _USE_MATH_DEFINES)
 
 if(_core_tests)
   add_executable(core_test ${_core_tests})
-  target_link_libraries(core_test PRIVATE hairgraph_core GTest::gtest_main)
+  target_link_libraries(core_test PRIVATE hairgraph_core OpenImageIO::OpenImageIO GTest::gtest_main)
   gtest_discover_tests(core_test WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 60
                        PROPERTIES LABELS core)
 endif()
+
+# Linked with core alone, as the plugins are: checks OpenImageIO stays out of the process.
+add_executable(image_alone_test tests/image_alone_test.cpp)
+target_link_libraries(image_alone_test PRIVATE hairgraph_core GTest::gtest_main)
+gtest_discover_tests(image_alone_test WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 60
+                     PROPERTIES LABELS core)

@@ -5,6 +5,7 @@
 #include "test_util.h"
 
 #include <OpenImageIO/imageio.h>
+#include <opencv2/imgproc.hpp>
 
 #include <cmath>
 
@@ -183,4 +184,134 @@ TEST(OrientMap, ForeignExrIsError) {
   EXPECT_THROW(readOrientMap(d.file("missing.exr")), Error);
   writeFileAtomic(d.file("junk.exr"), "garbage");
   EXPECT_THROW(readOrientMap(d.file("junk.exr")), Error);
+}
+
+// ---- core's own PNG/JPEG/EXR codecs against OpenImageIO, which wrote and read them before ----
+
+namespace {
+// Decodes a file with OpenImageIO as core did before it had its own codecs (RGB order).
+cv::Mat oiioPixels(const std::string& path) {
+  auto in = OIIO::ImageInput::open(path);
+  if (!in) return {};
+  const OIIO::ImageSpec spec = in->spec();
+  const int keep = spec.nchannels >= 3 ? 3 : 1;
+  cv::Mat m(spec.height, spec.width, CV_8UC(keep));
+  if (!in->read_image(0, 0, 0, keep, OIIO::TypeDesc::UINT8, m.data)) return {};
+  return m;
+}
+cv::Mat toRgb(const cv::Mat& bgr) {
+  cv::Mat rgb;
+  if (bgr.channels() == 3)
+    cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+  else
+    rgb = bgr;
+  return rgb;
+}
+// Writes with OpenImageIO as core's writeImage did (zlib level 1, SUB filter).
+void oiioWritePng(const std::string& path, const cv::Mat& rgb) {
+  auto out = OIIO::ImageOutput::create(path);
+  OIIO::ImageSpec spec(rgb.cols, rgb.rows, rgb.channels(), OIIO::TypeDesc::UINT8);
+  spec.attribute("png:compressionLevel", 1);
+  spec.attribute("png:filter", 0x10);
+  ASSERT_TRUE(out && out->open(path, spec));
+  ASSERT_TRUE(out->write_image(OIIO::TypeDesc::UINT8, rgb.data));
+  ASSERT_TRUE(out->close());
+}
+}  // namespace
+
+TEST(ImageCodecs, PngBytesAreOpenImageIOs) {
+  detail::TempDir d;
+  // A photo-like picture (several IDAT chunks) and a grey mask.
+  cv::Mat noise(300, 220, CV_8UC3);
+  cv::randu(noise, 0, 256);
+  cv::Mat grey(97, 61, CV_8UC1, cv::Scalar(0));
+  cv::circle(grey, {30, 40}, 20, cv::Scalar(255), -1);
+  for (const cv::Mat& m : {noise, pattern(31, 17), grey}) {
+    writeImage(d.file("ours.png"), m);
+    oiioWritePng(d.file("oiio.png"), toRgb(m));
+    EXPECT_EQ(readFile(d.file("ours.png")), readFile(d.file("oiio.png"))) << m.size();
+  }
+}
+
+TEST(ImageCodecs, SamplePhotosDecodeAsOpenImageIODecodesThem) {
+  int n = 0;
+  for (const char* v : {"000", "045", "180", "315"}) {
+    const std::string p = std::string("samples/bob/") + v + ".jpg";
+    const cv::Mat ours = readImage(p), theirs = oiioPixels(p);
+    ASSERT_FALSE(theirs.empty()) << p;
+    ASSERT_EQ(ours.size(), theirs.size()) << p;
+    EXPECT_EQ(cv::norm(toRgb(ours), theirs, cv::NORM_INF), 0.0) << p;
+    EXPECT_EQ(imageSize(p), ours.size()) << p;
+    ++n;
+    const std::string s = std::string("samples/bob/") + v + ".strokes.png";
+    EXPECT_EQ(cv::norm(toRgb(readImage(s)), oiioPixels(s), cv::NORM_INF), 0.0) << s;
+  }
+  EXPECT_EQ(n, 4);
+}
+
+TEST(ImageCodecs, GreyJpegAndAlphaPngReadAsOpenImageIOReadsThem) {
+  detail::TempDir d;
+  // A grey JPEG (written by OpenImageIO through writeImage's module).
+  cv::Mat g(40, 56, CV_8UC1);
+  cv::randu(g, 0, 256);
+  writeImage(d.file("g.jpg"), g);
+  const cv::Mat gj = readImage(d.file("g.jpg"));
+  ASSERT_EQ(gj.type(), CV_8UC1);
+  EXPECT_EQ(cv::norm(gj, oiioPixels(d.file("g.jpg")), cv::NORM_INF), 0.0);
+  // RGBA PNGs: an opaque one is read natively, a translucent one goes to OpenImageIO, which
+  // premultiplies; both must read as OpenImageIO reads them.
+  cv::Mat rgba(20, 30, CV_8UC4);
+  cv::randu(rgba, 0, 256);
+  cv::Mat opaque = rgba.clone();
+  opaque.forEach<cv::Vec4b>([](cv::Vec4b& p, const int*) { p[3] = 255; });
+  for (const cv::Mat& m : {opaque, rgba}) {
+    writeImage(d.file("a.png"), m);
+    const cv::Mat r = readImage(d.file("a.png"));
+    ASSERT_EQ(r.type(), CV_8UC3);
+    EXPECT_EQ(cv::norm(toRgb(r), oiioPixels(d.file("a.png")), cv::NORM_INF), 0.0);
+  }
+  cv::Mat back = readImage(d.file("a.png"));      // translucent: colour * alpha / 255
+  const cv::Vec4b px = rgba.at<cv::Vec4b>(3, 4);  // BGRA as written
+  EXPECT_NEAR(back.at<cv::Vec3b>(3, 4)[2], px[2] * px[3] / 255.0, 1.0);
+}
+
+TEST(ImageCodecs, OrientMapFilesReadBothWays) {
+  detail::TempDir d;
+  OrientMap m;
+  m.angle.create(12, 17, CV_32F);
+  m.confidence.create(12, 17, CV_32F);
+  cv::randu(m.angle, 0, float(M_PI));
+  cv::randu(m.confidence, 0, 3);
+  writeOrientMap(d.file("ours.exr"), m);
+  // OpenImageIO sees our file as the one it wrote: the channels and the version attribute.
+  {
+    auto in = OIIO::ImageInput::open(d.file("ours.exr"));
+    ASSERT_TRUE(in);
+    const OIIO::ImageSpec& spec = in->spec();
+    ASSERT_EQ(spec.nchannels, 2);
+    EXPECT_EQ(spec.channel_name(0), "angle");
+    EXPECT_EQ(spec.channel_name(1), "confidence");
+    EXPECT_EQ(spec.get_int_attribute("hairgraph:orient_map_version", 0), 1);
+    EXPECT_EQ(spec.get_string_attribute("compression"), "rle");
+    std::vector<float> px(12 * 17 * 2);
+    ASSERT_TRUE(in->read_image(0, 0, 0, 2, OIIO::TypeDesc::FLOAT, px.data()));
+    EXPECT_EQ(px[(5 * 17 + 3) * 2], m.angle.at<float>(5, 3));
+    EXPECT_EQ(px[(5 * 17 + 3) * 2 + 1], m.confidence.at<float>(5, 3));
+  }
+  // A half-float map written by OpenImageIO (as hairgraph-synth writes the truth) reads here.
+  {
+    auto out = OIIO::ImageOutput::create("exr");
+    OIIO::ImageSpec spec(17, 12, 2, OIIO::TypeDesc::HALF);
+    spec.channelnames = {"angle", "confidence"};
+    spec.attribute("hairgraph:orient_map_version", 1);
+    std::vector<float> px(12 * 17 * 2);
+    for (size_t i = 0; i < px.size(); ++i) px[i] = float(i % 7) * 0.25f;
+    ASSERT_TRUE(out->open(d.file("half.exr"), spec));
+    ASSERT_TRUE(out->write_image(OIIO::TypeDesc::FLOAT, px.data()));
+    out->close();
+    const OrientMap h = readOrientMap(d.file("half.exr"));
+    ASSERT_EQ(h.angle.size(), cv::Size(17, 12));
+    EXPECT_EQ(h.angle.at<float>(2, 5), px[(2 * 17 + 5) * 2]);
+    EXPECT_EQ(h.confidence.at<float>(2, 5), px[(2 * 17 + 5) * 2 + 1]);
+  }
 }

@@ -5,7 +5,12 @@
 #include "hairgraph/image.h"
 #include "hairgraph/node.h"
 
-#include <OpenImageIO/imageio.h>
+#include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfFrameBuffer.h>
+#include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfInputFile.h>
+#include <OpenEXR/ImfIntAttribute.h>
+#include <OpenEXR/ImfOutputFile.h>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
@@ -14,43 +19,52 @@
 
 namespace hairgraph {
 
-namespace OIIO = OIIO_NAMESPACE;
-
 static constexpr const char* kVersionAttr = "hairgraph:orient_map_version";
 
+// OpenEXR directly (not OpenImageIO, which core no longer links: image_codecs.h). The file
+// form is unchanged: channels "angle" and "confidence" (float; half is read too), the int
+// attribute hairgraph:orient_map_version = 1, RLE compression.
 OrientMap readOrientMap(const std::string& path) {
-  auto in = OIIO::ImageInput::open(path);
-  if (!in) throw Error(path + ": cannot read orientation map: " + OIIO::geterror());
-  const OIIO::ImageSpec spec = in->spec();
-  int ia = -1, ic = -1;
-  for (int c = 0; c < spec.nchannels; ++c) {
-    if (spec.channel_name(c) == "angle") ia = c;
-    if (spec.channel_name(c) == "confidence") ic = c;
+  try {
+    Imf::InputFile in(path.c_str());
+    const Imf::Header& h = in.header();
+    const Imf::ChannelList& ch = h.channels();
+    if (!ch.findChannel("angle") || !ch.findChannel("confidence"))
+      throw Error(path + ": not an orientation map (needs channels 'angle' and 'confidence')");
+    const auto* v = h.findTypedAttribute<Imf::IntAttribute>(kVersionAttr);
+    const int version = v ? v->value() : 0;
+    if (version != 1)
+      throw Error(path + ": orientation map version " + std::to_string(version) + " (attribute " +
+                  kVersionAttr + "), expected 1");
+    const Imath::Box2i dw = h.dataWindow();
+    const int w = dw.max.x - dw.min.x + 1, hgt = dw.max.y - dw.min.y + 1;
+    if (w <= 0 || hgt <= 0) throw Error(path + ": orientation map has a bad size");
+    OrientMap m;
+    m.angle.create(hgt, w, CV_32F);
+    m.confidence.create(hgt, w, CV_32F);
+    // Slices are addressed from the data window's origin.
+    const size_t xs = sizeof(float), ys = sizeof(float) * size_t(w);
+    const ptrdiff_t origin =
+        ptrdiff_t(dw.min.x) * ptrdiff_t(xs) + ptrdiff_t(dw.min.y) * ptrdiff_t(ys);
+    Imf::FrameBuffer fb;
+    fb.insert("angle",
+              Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(m.angle.data) - origin, xs, ys));
+    fb.insert("confidence",
+              Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(m.confidence.data) - origin, xs, ys));
+    in.setFrameBuffer(fb);
+    in.readPixels(dw.min.y, dw.max.y);
+    const size_t n = size_t(w) * size_t(hgt);
+    const float* a = m.angle.ptr<float>();
+    const float* c = m.confidence.ptr<float>();
+    for (size_t i = 0; i < n; ++i)
+      if (!std::isfinite(a[i]) || !std::isfinite(c[i]))
+        throw Error(path + ": orientation map holds non-finite values");
+    return m;
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw Error(path + ": cannot read orientation map: " + e.what());
   }
-  if (ia < 0 || ic < 0)
-    throw Error(path + ": not an orientation map (needs channels 'angle' and 'confidence')");
-  const int version = spec.get_int_attribute(kVersionAttr, 0);
-  if (version != 1)
-    throw Error(path + ": orientation map version " + std::to_string(version) + " (attribute " +
-                kVersionAttr + "), expected 1");
-  if (spec.width <= 0 || spec.height <= 0 || spec.depth > 1)
-    throw Error(path + ": orientation map has a bad size");
-  std::vector<float> all(size_t(spec.width) * spec.height * spec.nchannels);
-  if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, all.data()))
-    throw Error(path + ": cannot decode orientation map: " + in->geterror());
-  OrientMap m;
-  m.angle.create(spec.height, spec.width, CV_32F);
-  m.confidence.create(spec.height, spec.width, CV_32F);
-  const size_t n = size_t(spec.width) * spec.height;
-  float* a = m.angle.ptr<float>();
-  float* c = m.confidence.ptr<float>();
-  for (size_t i = 0; i < n; ++i) {
-    a[i] = all[i * spec.nchannels + ia];
-    c[i] = all[i * spec.nchannels + ic];
-    if (!std::isfinite(a[i]) || !std::isfinite(c[i]))
-      throw Error(path + ": orientation map holds non-finite values");
-  }
-  return m;
 }
 
 void writeOrientMap(const std::string& path, const OrientMap& map) {
@@ -58,28 +72,31 @@ void writeOrientMap(const std::string& path, const OrientMap& map) {
       map.angle.size() != map.confidence.size())
     throw Error(path + ": orientation map needs two CV_32F images of one size");
   const int w = map.angle.cols, h = map.angle.rows;
-  std::vector<float> all(size_t(w) * h * 2);
-  for (int r = 0; r < h; ++r) {
-    const float* a = map.angle.ptr<float>(r);
-    const float* c = map.confidence.ptr<float>(r);
-    for (int x = 0; x < w; ++x) {
-      all[(size_t(r) * w + x) * 2] = a[x];
-      all[(size_t(r) * w + x) * 2 + 1] = c[x];
-    }
-  }
+  const cv::Mat a = map.angle.isContinuous() ? map.angle : map.angle.clone();
+  const cv::Mat c = map.confidence.isContinuous() ? map.confidence : map.confidence.clone();
   writeAtomic(path, [&](const std::string& tmp) {
-    auto out = OIIO::ImageOutput::create("exr");
-    if (!out) throw Error(path + ": no EXR writer: " + OIIO::geterror());
-    OIIO::ImageSpec spec(w, h, 2, OIIO::TypeDesc::FLOAT);
-    spec.channelnames = {"angle", "confidence"};
-    spec.attribute(kVersionAttr, 1);
-    // RLE: the map is zero outside the hair, so it packs almost as well as zip (1.20 vs
-    // 1.14 MB for a 540 x 720 view) and writes 3.5x faster (30 vs 105 ms).
-    spec.attribute("compression", "rle");
-    if (!out->open(tmp, spec)) throw Error(path + ": cannot open for writing: " + out->geterror());
-    if (!out->write_image(OIIO::TypeDesc::FLOAT, all.data()))
-      throw Error(path + ": write failed: " + out->geterror());
-    if (!out->close()) throw Error(path + ": close failed: " + out->geterror());
+    try {
+      Imf::Header header(w, h);
+      header.channels().insert("angle", Imf::Channel(Imf::FLOAT));
+      header.channels().insert("confidence", Imf::Channel(Imf::FLOAT));
+      header.insert(kVersionAttr, Imf::IntAttribute(1));
+      // RLE: the map is zero outside the hair, so it packs almost as well as zip (1.20 vs
+      // 1.14 MB for a 540 x 720 view) and writes 3.5x faster (30 vs 105 ms).
+      header.compression() = Imf::RLE_COMPRESSION;
+      Imf::OutputFile out(tmp.c_str(), header);
+      const size_t xs = sizeof(float), ys = sizeof(float) * size_t(w);
+      Imf::FrameBuffer fb;
+      fb.insert(
+          "angle",
+          Imf::Slice(Imf::FLOAT, const_cast<char*>(reinterpret_cast<const char*>(a.data)), xs, ys));
+      fb.insert(
+          "confidence",
+          Imf::Slice(Imf::FLOAT, const_cast<char*>(reinterpret_cast<const char*>(c.data)), xs, ys));
+      out.setFrameBuffer(fb);
+      out.writePixels(h);
+    } catch (const std::exception& e) {
+      throw Error(path + ": cannot write orientation map: " + e.what());
+    }
   });
 }
 

@@ -8,7 +8,7 @@ set(HAIRGRAPH_BAD_PLUGIN_DIR ${CMAKE_BINARY_DIR}/tests/badplugins)
 set(_toys)
 foreach(_toy toy_scale toy_threshold toy_sum toy_slow toy_badabi)
   add_library(${_toy} MODULE toynodes/${_toy}.cpp)
-  target_link_libraries(${_toy} PRIVATE hairgraph_core)
+  target_link_libraries(${_toy} PRIVATE hairgraph_core OpenImageIO::OpenImageIO)
   set(_dir ${HAIRGRAPH_TOY_PLUGIN_DIR})
   if(_toy STREQUAL toy_badabi)
     set(_dir ${HAIRGRAPH_BAD_PLUGIN_DIR})
@@ -21,7 +21,7 @@ endforeach()
 # toy_scale rebuilt as version 2, for the tests of a changed plugin file.
 set(HAIRGRAPH_TOY_V2_PLUGIN_DIR ${CMAKE_BINARY_DIR}/tests/plugins_v2)
 add_library(toy_scale_v2 MODULE toynodes/toy_scale.cpp)
-target_link_libraries(toy_scale_v2 PRIVATE hairgraph_core)
+target_link_libraries(toy_scale_v2 PRIVATE hairgraph_core OpenImageIO::OpenImageIO)
 target_compile_definitions(toy_scale_v2 PRIVATE TOY_SCALE_VERSION=2)
 set_target_properties(toy_scale_v2 PROPERTIES PREFIX "" OUTPUT_NAME toy_scale
                       LIBRARY_OUTPUT_DIRECTORY ${HAIRGRAPH_TOY_V2_PLUGIN_DIR}
@@ -30,7 +30,7 @@ list(APPEND _toys toy_scale_v2)
 
 file(GLOB _runtime_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/runtime/*.cpp)
 add_executable(runtime_test ${_runtime_tests})
-target_link_libraries(runtime_test PRIVATE hairgraph_core GTest::gtest_main)
+target_link_libraries(runtime_test PRIVATE hairgraph_core OpenImageIO::OpenImageIO GTest::gtest_main)
 target_compile_definitions(runtime_test PRIVATE
   HAIRGRAPH_TOY_PLUGIN_DIR="${HAIRGRAPH_TOY_PLUGIN_DIR}"
   HAIRGRAPH_BAD_PLUGIN_DIR="${HAIRGRAPH_BAD_PLUGIN_DIR}"

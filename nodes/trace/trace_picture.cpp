@@ -8,14 +8,12 @@
 
 #include "trace_picture.h"
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
-#include <cstdio>
-#include <fstream>
 #include <numeric>
 
+#include "hairgraph/image.h"
 #include "hairgraph/node.h"
 
 namespace hairgraph {
@@ -65,16 +63,8 @@ void drawView(const std::string& path, const Strands& s, const std::vector<Eigen
   if (roots)
     for (const auto& r : *roots)
       cv::circle(img, fix(px(r)), 2 * 8, cv::Scalar(0, 0, 0), -1, cv::LINE_AA, kShift);
-  std::vector<uchar> png;
-  if (!cv::imencode(".png", img, png)) throw Error(path + ": cannot encode picture");
-  // Atomic: write a temporary file next to it, then rename.
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary);
-    f.write(reinterpret_cast<const char*>(png.data()), static_cast<std::streamsize>(png.size()));
-    if (!f) throw Error(path + ": cannot write picture");
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw Error(path + ": cannot write picture");
+  // core's writer (atomic); OpenCV's imgcodecs would add ~100 shared libraries to the plugin.
+  writeImage(path, img);
 }
 }  // namespace
 

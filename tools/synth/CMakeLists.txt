@@ -1,7 +1,8 @@
 # tools/synth: hairgraph-synth and the library hairgraph_synth (tests and tools call it).
 add_library(hairgraph_synth STATIC synth.cpp hairstyles.cpp render.cpp)
 target_include_directories(hairgraph_synth PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(hairgraph_synth PUBLIC hairgraph_core embree TBB::tbb yaml-cpp)
+target_link_libraries(hairgraph_synth PUBLIC hairgraph_core OpenImageIO::OpenImageIO embree TBB::tbb
+                                             yaml-cpp)
 
 add_executable(hairgraph-synth main.cpp)
 target_link_libraries(hairgraph-synth PRIVATE hairgraph_synth)

@@ -1,6 +1,7 @@
 /// @file image.h
-/// @brief Image and mask files: read with OpenImageIO (EXIF orientation applied), write
-/// atomically (temporary name, then rename).
+/// @brief Image and mask files: 8-bit PNG and JPEG through libpng/libjpeg, every other format
+/// through OpenImageIO (loaded on first use); EXIF orientation applied; writes are atomic
+/// (temporary name, then rename).
 #pragma once
 
 #include <opencv2/core.hpp>
@@ -8,8 +9,9 @@
 
 namespace hairgraph {
 
-/// Reads any format OpenImageIO reads. Returns CV_8UC1/CV_8UC3 (BGR) for 8-bit files,
-/// CV_32FC(n) for float files. EXIF orientation is applied. Throws Error naming the file.
+/// Reads any format OpenImageIO reads (8-bit PNG and JPEG without it, same pixels). Returns
+/// CV_8UC1/CV_8UC3 (BGR) for 8-bit files, CV_32FC(n) for float files. EXIF orientation is applied.
+/// Throws Error naming the file.
 cv::Mat readImage(const std::string& path);
 /// Reads an image as 8-bit BGR (CV_8UC3).
 cv::Mat readImageBgr(const std::string& path);
