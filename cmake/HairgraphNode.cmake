@@ -9,6 +9,7 @@ function(hairgraph_add_node)
   add_library(${lib} STATIC ${N_SOURCES})
   target_include_directories(${lib} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(${lib} PUBLIC hairgraph_core ${N_LIBS})
+  add_dependencies(${lib} hairgraph_core_modules)  # loaded at run time by core
   set_target_properties(${lib} PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 
   if(N_PLUGIN)

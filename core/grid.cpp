@@ -1,148 +1,31 @@
-// Dense grids <-> OpenVDB files. All grids of a file share one linear transform whose index
-// (0,0,0) is the centre of dense voxel (0,0,0); the dense dims are stored as metadata.
+// Dense grid sets; their files (OpenVDB) are read and written by libhairgraph_vdb.so
+// (vdb_module.cpp), loaded on the first grid file a process touches.
 #include "hairgraph/grid.h"
 
-#include "hairgraph/fs.h"
+#include "core_module.h"
 #include "hairgraph/node.h"
-
-#include <openvdb/openvdb.h>
-#include <xxhash.h>
-
-#include <cmath>
-#include <cstdio>
-#include <filesystem>
-#include <fstream>
-#include <mutex>
 
 namespace hairgraph {
 
 namespace {
 
-void initVdb() {
-  static std::once_flag once;
-  std::call_once(once, [] { openvdb::initialize(); });
-}
+struct VdbModule {
+  bool (*read)(const std::string*, GridSet*, std::string*) = nullptr;
+  bool (*write)(const std::string*, const GridSet*, std::string*) = nullptr;
+};
 
-openvdb::math::Transform::Ptr makeTransform(const GridFrame& f) {
-  auto t = openvdb::math::Transform::createLinearTransform(f.voxel);
-  t->postTranslate(openvdb::Vec3d(f.origin.x(), f.origin.y(), f.origin.z()));
-  return t;
-}
-
-void putDims(openvdb::MetaMap& m, const GridFrame& f) {
-  m.insertMeta("hairgraph:nx", openvdb::Int32Metadata(f.nx));
-  m.insertMeta("hairgraph:ny", openvdb::Int32Metadata(f.ny));
-  m.insertMeta("hairgraph:nz", openvdb::Int32Metadata(f.nz));
-}
-
-bool getDims(const openvdb::MetaMap& m, int& nx, int& ny, int& nz) {
-  auto x = m.getMetadata<openvdb::Int32Metadata>("hairgraph:nx");
-  auto y = m.getMetadata<openvdb::Int32Metadata>("hairgraph:ny");
-  auto z = m.getMetadata<openvdb::Int32Metadata>("hairgraph:nz");
-  if (!x || !y || !z) return false;
-  nx = x->value();
-  ny = y->value();
-  nz = z->value();
-  return true;
-}
-
-template <class GridT, class DenseT, class Conv>
-void fillDense(const GridT& grid, const GridFrame& f, const openvdb::Coord& off,
-               std::vector<DenseT>& out, Conv conv, const std::string& path) {
-  out.assign(f.size(), conv(grid.background()));
-  for (auto it = grid.cbeginValueOn(); it; ++it) {
-    openvdb::CoordBBox b;
-    it.getBoundingBox(b);
-    const DenseT v = conv(*it);
-    for (int k = b.min().z(); k <= b.max().z(); ++k)
-      for (int j = b.min().y(); j <= b.max().y(); ++j)
-        for (int i = b.min().x(); i <= b.max().x(); ++i) {
-          if (!f.inside(i - off.x(), j - off.y(), k - off.z()))
-            throw Error(path + ": grid '" + grid.getName() + "' has voxels outside its " +
-                        std::to_string(f.nx) + "x" + std::to_string(f.ny) + "x" +
-                        std::to_string(f.nz) + " frame");
-          out[f.index(i - off.x(), j - off.y(), k - off.z())] = v;
-        }
-  }
-}
-
-// Content checksum of the dense arrays as a reader will see them (zeros are background,
-// so -0 reads back as +0). OpenVDB does not notice every truncation of a file; the checksum
-// stored in the file metadata does.
-std::string checksum(const GridSet& g) {
-  XXH3_state_t* st = XXH3_createState();
-  XXH3_64bits_reset(st);
-  const int dims[3] = {g.frame.nx, g.frame.ny, g.frame.nz};
-  XXH3_64bits_update(st, dims, sizeof dims);
-  // The normalised values go through one buffer per grid: the digest of a streamed hash
-  // does not depend on how its input is split, so this equals the per-value updates that
-  // earlier files were checked with, at a fraction of the calls.
-  std::vector<float> norm;
-  for (const auto& [name, vals] : g.scalars) {
-    XXH3_64bits_update(st, name.data(), name.size() + 1);
-    norm.resize(vals.size());
-    for (size_t i = 0; i < vals.size(); ++i) norm[i] = vals[i] == 0.f ? 0.f : vals[i];
-    XXH3_64bits_update(st, norm.data(), norm.size() * sizeof(float));
-  }
-  for (const auto& [name, vals] : g.vectors) {
-    XXH3_64bits_update(st, name.data(), name.size() + 1);
-    norm.resize(3 * vals.size());
-    for (size_t i = 0; i < vals.size(); ++i) {
-      const Eigen::Vector3f w = vals[i].isZero(0) ? Eigen::Vector3f::Zero() : vals[i];
-      norm[3 * i] = w.x();
-      norm[3 * i + 1] = w.y();
-      norm[3 * i + 2] = w.z();
-    }
-    XXH3_64bits_update(st, norm.data(), norm.size() * sizeof(float));
-  }
-  const uint64_t h = XXH3_64bits_digest(st);
-  XXH3_freeState(st);
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-  return buf;
-}
-
-// Finishes a file OpenVDB wrote with file_bytes 0: fills in its size, and replaces the
-// random UUID of its header with one made from the content, so that the same grids give
-// the same bytes (the cache's early cutoff compares output hashes). Layout relied on:
-// file metadata is name (uint32 length + bytes), type name (likewise), value size (uint32),
-// value (native byte order), and the record occurs once; the header's UUID is 36 ASCII
-// characters at byte 21 (magic 8, file version 4, library version 4 + 4, offsets flag 1).
-void finishVdbFile(const std::string& path) {
-  std::string text = readFile(path);
-  auto lenPrefixed = [](const std::string& v) {
-    const uint32_t n = uint32_t(v.size());
-    return std::string(reinterpret_cast<const char*>(&n), sizeof n) + v;
-  };
-  const uint32_t eight = sizeof(int64_t);
-  const int64_t zero = 0, bytes = int64_t(text.size());
-  const std::string record = lenPrefixed("hairgraph:file_bytes") + lenPrefixed("int64") +
-                             std::string(reinterpret_cast<const char*>(&eight), sizeof eight) +
-                             std::string(reinterpret_cast<const char*>(&zero), sizeof zero);
-  const size_t at = text.find(record);
-  if (at == std::string::npos || text.find(record, at + 1) != std::string::npos)
-    throw Error(path + ": cannot find the file-size record OpenVDB wrote");
-  const size_t value_at = at + record.size() - sizeof zero;
-  text.replace(value_at, sizeof bytes, reinterpret_cast<const char*>(&bytes), sizeof bytes);
-  constexpr size_t kUuidAt = 21, kUuidLen = 36;
-  if (text.size() < kUuidAt + kUuidLen || text[kUuidAt + 8] != '-' || text[kUuidAt + 13] != '-' ||
-      text[kUuidAt + 18] != '-' || text[kUuidAt + 23] != '-')
-    throw Error(path + ": unexpected OpenVDB header (no UUID at byte 21)");
-  text.replace(kUuidAt, kUuidLen, kUuidLen, '0');
-  const XXH128_hash_t h = XXH3_128bits(text.data(), text.size());
-  char hex[33];
-  std::snprintf(hex, sizeof hex, "%016llx%016llx", static_cast<unsigned long long>(h.high64),
-                static_cast<unsigned long long>(h.low64));
-  const std::string x(hex);
-  const std::string uuid = x.substr(0, 8) + "-" + x.substr(8, 4) + "-" + x.substr(12, 4) + "-" +
-                           x.substr(16, 4) + "-" + x.substr(20, 12);
-  std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
-  f.seekp(std::streamoff(kUuidAt));
-  f.write(uuid.data(), std::streamsize(uuid.size()));
-  f.seekp(std::streamoff(value_at));
-  f.write(reinterpret_cast<const char*>(&bytes), sizeof bytes);
-  f.close();
-  if (!f) throw Error(path + ": cannot finish the grid file");
+const VdbModule& vdbModule() {
+  static const VdbModule m = [] {
+    const std::string file = "libhairgraph_vdb.so";
+    void* h = detail::coreModule(file, "OpenVDB, for grid files");
+    VdbModule r;
+    r.read =
+        reinterpret_cast<decltype(r.read)>(detail::coreModuleSymbol(h, file, "hairgraph_vdb_read"));
+    r.write = reinterpret_cast<decltype(r.write)>(
+        detail::coreModuleSymbol(h, file, "hairgraph_vdb_write"));
+    return r;
+  }();
+  return m;
 }
 
 }  // namespace
@@ -160,146 +43,15 @@ const std::vector<Eigen::Vector3f>& GridSet::vector(const std::string& name) con
 }
 
 GridSet readGrids(const std::string& path) {
-  initVdb();
-  if (!std::ifstream(path)) throw Error(path + ": cannot open grid file");
-  openvdb::GridPtrVecPtr grids;
-  openvdb::MetaMap::Ptr meta;
-  try {
-    openvdb::io::File file(path);
-    file.open(false);  // no delayed loading: damage shows up here, not later
-    grids = file.getGrids();
-    meta = file.getMetadata();
-    file.close();
-  } catch (const std::exception& e) {
-    throw Error(path + ": not a readable OpenVDB file: " + e.what());
-  }
-  if (meta) {
-    if (auto n = meta->getMetadata<openvdb::Int64Metadata>("hairgraph:file_bytes")) {
-      std::error_code ec;
-      const auto size = std::filesystem::file_size(path, ec);
-      if (ec || int64_t(size) != n->value())
-        throw Error(path + ": grid file is truncated or damaged (" + std::to_string(size) +
-                    " bytes, expected " + std::to_string(n->value()) + ")");
-    }
-  }
-  if (!grids || grids->empty()) throw Error(path + ": OpenVDB file holds no grids");
-  GridSet set;
-  GridFrame& f = set.frame;
-  const auto& t0 = (*grids)[0]->transform();
-  if (!t0.isLinear() || !t0.hasUniformScale())
-    throw Error(path + ": grid transform is not a uniform linear transform");
-  f.voxel = t0.voxelSize()[0];
-  const openvdb::Vec3d o = t0.indexToWorld(openvdb::Vec3d(0, 0, 0));
-  f.origin = Eigen::Vector3d(o.x(), o.y(), o.z());
-  if (!(f.voxel > 0) || !std::isfinite(f.voxel) || !f.origin.allFinite())
-    throw Error(path + ": grid transform is degenerate");
-  for (const auto& g : *grids)
-    if (g->transform() != t0) throw Error(path + ": grids do not share one transform");
-  openvdb::Coord off(0, 0, 0);  // index of dense voxel (0,0,0)
-  bool dims = meta && getDims(*meta, f.nx, f.ny, f.nz);
-  if (!dims) dims = getDims(*(*grids)[0], f.nx, f.ny, f.nz);
-  if (!dims) {
-    // A foreign file: the frame is the union of the active voxels.
-    openvdb::CoordBBox all;
-    for (const auto& g : *grids) all.expand(g->evalActiveVoxelBoundingBox());
-    if (all.empty()) throw Error(path + ": grids have no active voxels and no stored dims");
-    const openvdb::Vec3d m = t0.indexToWorld(all.min());
-    f.origin = Eigen::Vector3d(m.x(), m.y(), m.z());
-    f.nx = all.dim().x();
-    f.ny = all.dim().y();
-    f.nz = all.dim().z();
-    off = all.min();
-  }
-  if (f.nx <= 0 || f.ny <= 0 || f.nz <= 0 || double(f.nx) * f.ny * f.nz > 1e9)
-    throw Error(path + ": bad grid dims " + std::to_string(f.nx) + "x" + std::to_string(f.ny) +
-                "x" + std::to_string(f.nz));
-  for (const auto& g : *grids) {
-    const std::string name = g->getName();
-    if (set.scalars.count(name) || set.vectors.count(name))
-      throw Error(path + ": two grids named '" + name + "'");
-    if (auto fg = openvdb::GridBase::grid<openvdb::FloatGrid>(g)) {
-      fillDense(
-          *fg, f, off, set.scalars[name], [](float v) { return v; }, path);
-    } else if (auto vg = openvdb::GridBase::grid<openvdb::Vec3fGrid>(g)) {
-      fillDense(
-          *vg, f, off, set.vectors[name],
-          [](const openvdb::Vec3f& v) { return Eigen::Vector3f(v.x(), v.y(), v.z()); }, path);
-    }  // other grid types are not ours: ignored
-  }
-  if (meta) {
-    if (auto sum = meta->getMetadata<openvdb::StringMetadata>("hairgraph:checksum"))
-      if (sum->value() != checksum(set))
-        throw Error(path + ": grid file is damaged or truncated (checksum mismatch)");
-  }
-  return set;
+  GridSet g;
+  std::string err;
+  if (!vdbModule().read(&path, &g, &err)) throw Error(err);
+  return g;
 }
 
 void writeGrids(const std::string& path, const GridSet& grids) {
-  initVdb();
-  const GridFrame& f = grids.frame;
-  if (f.nx <= 0 || f.ny <= 0 || f.nz <= 0 || !(f.voxel > 0))
-    throw Error(path + ": cannot write a grid set with an empty frame");
-  openvdb::GridPtrVec out;
-  const auto xform = makeTransform(f);
-  for (const auto& [name, vals] : grids.scalars) {
-    if (vals.size() != f.size())
-      throw Error(path + ": float grid '" + name + "' has " + std::to_string(vals.size()) +
-                  " values, frame needs " + std::to_string(f.size()));
-    auto g = openvdb::FloatGrid::create(0.f);
-    g->setName(name);
-    g->setTransform(xform->copy());
-    auto acc = g->getAccessor();
-    for (int k = 0; k < f.nz; ++k)
-      for (int j = 0; j < f.ny; ++j)
-        for (int i = 0; i < f.nx; ++i) {
-          const float v = vals[f.index(i, j, k)];
-          if (v != 0.f) acc.setValue(openvdb::Coord(i, j, k), v);
-        }
-    putDims(*g, f);
-    out.push_back(g);
-  }
-  for (const auto& [name, vals] : grids.vectors) {
-    if (vals.size() != f.size())
-      throw Error(path + ": vector grid '" + name + "' has " + std::to_string(vals.size()) +
-                  " values, frame needs " + std::to_string(f.size()));
-    if (grids.scalars.count(name)) throw Error(path + ": grid name '" + name + "' used twice");
-    auto g = openvdb::Vec3fGrid::create(openvdb::Vec3f(0.f));
-    g->setName(name);
-    g->setTransform(xform->copy());
-    auto acc = g->getAccessor();
-    for (int k = 0; k < f.nz; ++k)
-      for (int j = 0; j < f.ny; ++j)
-        for (int i = 0; i < f.nx; ++i) {
-          const Eigen::Vector3f& v = vals[f.index(i, j, k)];
-          if (!v.isZero(0))
-            acc.setValue(openvdb::Coord(i, j, k), openvdb::Vec3f(v.x(), v.y(), v.z()));
-        }
-    putDims(*g, f);
-    out.push_back(g);
-  }
-  if (out.empty()) throw Error(path + ": grid set holds no grids");
-  openvdb::MetaMap meta;
-  putDims(meta, f);
-  meta.insertMeta("hairgraph:checksum", openvdb::StringMetadata(checksum(grids)));
-  writeAtomic(path, [&](const std::string& tmp) {
-    // The file records its own size: OpenVDB may read a truncated tail without noticing,
-    // the reader checks this instead. The size is known only once the file is written, so
-    // it is written with 0 and patched in place (Int64 metadata has a fixed width) rather
-    // than serialising every grid a second time.
-    try {
-      meta.insertMeta("hairgraph:file_bytes", openvdb::Int64Metadata(0));
-      {
-        openvdb::io::File file(tmp);
-        file.write(out, meta);
-        file.close();
-      }
-      finishVdbFile(tmp);
-    } catch (const Error&) {
-      throw;
-    } catch (const std::exception& e) {
-      throw Error(path + ": cannot write OpenVDB file: " + e.what());
-    }
-  });
+  std::string err;
+  if (!vdbModule().write(&path, &grids, &err)) throw Error(err);
 }
 
 }  // namespace hairgraph

@@ -2,19 +2,17 @@
 // handles every other image file.
 #include "image_codecs.h"
 
+#include "core_module.h"
 #include "hairgraph/node.h"
 
-#include <dlfcn.h>
 #include <jpeglib.h>
 #include <png.h>
 
 #include <csetjmp>
 #include <cstdio>
 #include <cstring>
-#include <filesystem>
 #include <fstream>
 #include <memory>
-#include <mutex>
 #include <vector>
 
 namespace hairgraph::detail {
@@ -229,34 +227,16 @@ struct Module {
 };
 
 const Module& oiioModule() {
-  static std::once_flag once;
-  static Module m;
-  static std::string failure;
-  std::call_once(once, [] {
-    // The module sits next to hairgraph_core (build/lib, or the install's lib folder).
-    Dl_info self{};
-    std::string dir = ".";
-    if (dladdr(reinterpret_cast<void*>(&oiioRead), &self) && self.dli_fname)
-      dir = std::filesystem::path(self.dli_fname).parent_path().string();
-    const std::string lib = dir + "/libhairgraph_oiio.so";
-    void* h = dlopen(lib.c_str(), RTLD_NOW | RTLD_LOCAL);
-    if (!h) {
-      const char* why = dlerror();
-      failure = "cannot load " + lib +
-                " (OpenImageIO, for image formats other than 8-bit PNG "
-                "and JPEG): " +
-                (why ? why : "?");
-      return;
-    }
-    m.read = reinterpret_cast<decltype(m.read)>(dlsym(h, "hairgraph_oiio_read"));
-    m.write = reinterpret_cast<decltype(m.write)>(dlsym(h, "hairgraph_oiio_write"));
-    m.size = reinterpret_cast<decltype(m.size)>(dlsym(h, "hairgraph_oiio_size"));
-    if (!m.read || !m.write || !m.size) {
-      m = Module{};
-      failure = lib + " lacks the hairgraph_oiio_* entry points";
-    }
-  });
-  if (!m.read) throw Error(failure);
+  static const Module m = [] {
+    const std::string file = "libhairgraph_oiio.so";
+    void* h = coreModule(file, "OpenImageIO, for image formats other than 8-bit PNG and JPEG");
+    Module r;
+    r.read = reinterpret_cast<decltype(r.read)>(coreModuleSymbol(h, file, "hairgraph_oiio_read"));
+    r.write =
+        reinterpret_cast<decltype(r.write)>(coreModuleSymbol(h, file, "hairgraph_oiio_write"));
+    r.size = reinterpret_cast<decltype(r.size)>(coreModuleSymbol(h, file, "hairgraph_oiio_size"));
+    return r;
+  }();
   return m;
 }
 

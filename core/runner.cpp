@@ -380,6 +380,35 @@ RunResult runGraph(const RunOptions& o, std::ostream& log) {
   }
   std::atomic<bool> failed{false};
 
+  // Loading a plugin binds its libraries' symbols (OpenVDB's alone take ~0.1 s), and a run
+  // whose chain is serial (one view's strokes changed: segment -> orient2d -> hull -> ... ->
+  // export) would pay for each in turn on its critical path. Once the first instance runs,
+  // one thread loads the plugins of everything downstream of it, in plan order, on the core
+  // the chain leaves idle. Only speed: a plugin that fails to load here fails in its run.
+  std::once_flag prefetch_once;
+  std::thread prefetcher;
+  auto prefetch = [&](int first) {
+    std::call_once(prefetch_once, [&] {
+      std::vector<char> downstream(n, 0);
+      downstream[size_t(first)] = 1;
+      std::vector<const Plugin*> order;
+      for (size_t i = size_t(first); i < n; ++i) {
+        if (!downstream[i]) continue;
+        const Plugin* p = plan.instances[i].plugin;
+        if (!p->loaded() && std::find(order.begin(), order.end(), p) == order.end())
+          order.push_back(p);
+        for (int d : dependents[i]) downstream[size_t(d)] = 1;
+      }
+      if (order.empty()) return;
+      prefetcher = std::thread([order] {
+        for (const Plugin* p : order) try {
+            p->run();
+          } catch (const std::exception&) {
+          }
+      });
+    });
+  };
+
   auto process = [&](int i) {
     const Instance& inst = plan.instances[i];
     InstanceResult& res = result.instances[i];
@@ -413,7 +442,9 @@ RunResult runGraph(const RunOptions& o, std::ostream& log) {
           }
         }
         Context ctx(inst, plan.views, tmp, std::move(inputs), progress);
-        inst.plugin->run()(ctx);
+        const RunFunction run = inst.plugin->run();
+        prefetch(i);
+        run(ctx);
         Manifest m;
         m.key = res.key;
         m.id = inst.id;
@@ -479,6 +510,7 @@ RunResult runGraph(const RunOptions& o, std::ostream& log) {
     for (int i : roots) launch(i);
     tg.wait();
   });
+  if (prefetcher.joinable()) prefetcher.join();
   progress.close();
 
   if (!failed) {

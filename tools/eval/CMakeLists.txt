@@ -10,3 +10,4 @@ add_executable(eval_test eval_test.cpp)
 target_link_libraries(eval_test PRIVATE hairgraph_eval GTest::gtest_main)
 gtest_discover_tests(eval_test WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 60
                      PROPERTIES LABELS core)
+add_dependencies(hairgraph_eval hairgraph_core_modules)  # loaded at run time by core

@@ -10,3 +10,4 @@ add_executable(growthmesh_test growthmesh_test.cpp)
 target_link_libraries(growthmesh_test PRIVATE hairgraph_growthmesh GTest::gtest_main)
 gtest_discover_tests(growthmesh_test WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 60
                      PROPERTIES LABELS growthmesh)
+add_dependencies(hairgraph_growthmesh hairgraph_core_modules)  # loaded at run time by core

@@ -3,6 +3,7 @@
 # for them (build/lib/hairgraph/hairgraph-extras.so).
 add_executable(hairgraph main.cpp)
 target_link_libraries(hairgraph PRIVATE hairgraph_runtime)
+add_dependencies(hairgraph hairgraph_core_modules)  # core loads them at run time
 target_include_directories(hairgraph PRIVATE ${CMAKE_SOURCE_DIR}/tools/studio)
 
 add_library(hairgraph_extras MODULE extras.cpp)

@@ -22,3 +22,4 @@ add_test(NAME studio_browser COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/web/test/run
 set_tests_properties(studio_browser PROPERTIES LABELS studio SKIP_RETURN_CODE 77 TIMEOUT 900)
 add_test(NAME studio_web_unit COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/web/test/run.sh ${CMAKE_BINARY_DIR} unit)
 set_tests_properties(studio_web_unit PROPERTIES LABELS studio SKIP_RETURN_CODE 77 TIMEOUT 60)
+add_dependencies(hairgraph_studio hairgraph_core_modules)  # loaded at run time by core

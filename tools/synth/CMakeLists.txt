@@ -11,3 +11,4 @@ add_executable(synth_test synth_test.cpp)
 target_link_libraries(synth_test PRIVATE hairgraph_synth GTest::gtest_main)
 gtest_discover_tests(synth_test WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 60
                      PROPERTIES LABELS synth)
+add_dependencies(hairgraph_synth hairgraph_core_modules)  # loaded at run time by core
