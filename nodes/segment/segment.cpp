@@ -33,6 +33,9 @@ constexpr double kMaxSmoothDetail = 2.0;
 constexpr float kColourGate = 3.0f;     ///< "near" a colour model: within 3 cluster spreads
 constexpr double kColourOverlap = 0.1;  ///< max share of one stroke kind near the other's model
 constexpr int kColourMinSamples = 200;  ///< fewer stroke pixels of either kind: no check
+// Neck and chest under the face box (tuned on the synthetic long, wavy and curly captures).
+constexpr double kNeckCore = 0.3;    ///< this share of the box's width off each side: the neck
+constexpr double kCrownRows = 0.15;  ///< the crown's hair samples: above this share of the box
 
 /// Largest detected face (image coordinates), or an empty rect. Retries on a 2x image when
 /// the face is small.
@@ -213,6 +216,36 @@ cv::Mat weightedMean(const cv::Mat& img, const cv::Mat& weight, int radius, cv::
   cv::Mat dc[3] = {den, den, den};
   cv::merge(dc, 3, d3);
   return num / d3;
+}
+
+/// Below the chin lie the neck and chest, where sparse strands hanging between the locks
+/// give the skin and the shirt a strand texture: the texture cue started them as probable
+/// hair and GrabCut's hair model learnt their colours (long hair's front views: 16-33 % of
+/// the true hair extra). Under the face box, its middle (`kNeckCore` of its width off each
+/// side) starts probably not hair; the rest of its width only where the colour is far from
+/// the hair's above the face (locks of the far side hang there in turned views).
+void markNeckAndChest(const cv::Mat& lab, const cv::Rect& face, cv::Mat& trimap) {
+  const int W = trimap.cols, H = trimap.rows;
+  // The hair's colours: the textured pixels of the crown, above the face's top rows.
+  std::vector<cv::Vec3f> crown;
+  const int cx0 = std::max(0, face.x - face.width / 4);
+  const int cx1 = std::min(W, face.br().x + face.width / 4);
+  const int cy1 = std::min(H, face.y + int(kCrownRows * face.height));
+  for (int y = 0; y < cy1; ++y)
+    for (int x = cx0; x < cx1; ++x)
+      if (trimap.at<uint8_t>(y, x) == cv::GC_PR_FGD) crown.push_back(lab.at<cv::Vec3f>(y, x));
+  const ColourModel hair = fitColours(crown, 5, 2.5f);
+  const int x0 = std::max(0, face.x), x1 = std::min(W, face.br().x);
+  const double core0 = face.x + kNeckCore * face.width,
+               core1 = face.br().x - kNeckCore * face.width;
+  for (int y = std::max(0, face.br().y); y < H; ++y)
+    for (int x = x0; x < x1; ++x) {
+      uint8_t& t = trimap.at<uint8_t>(y, x);
+      if (t != cv::GC_PR_FGD) continue;
+      const bool core = x >= core0 && x < core1;
+      if (core || (!hair.empty() && hair.distance(lab.at<cv::Vec3f>(y, x)) > kColourGate))
+        t = cv::GC_PR_BGD;
+    }
 }
 
 }  // namespace detail
@@ -679,6 +712,7 @@ cv::Mat autoTrimap(const cv::Mat& bgr, bool* face_found, cv::Rect* face_out, cv:
           uint8_t& t = trimap.at<uint8_t>(y, x);
           if (t == cv::GC_PR_FGD) t = cv::GC_PR_BGD;
         }
+    markNeckAndChest(lab, face, trimap);
   }
   (void)sil_top;
   (void)sil_bottom;

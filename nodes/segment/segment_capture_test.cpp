@@ -1,6 +1,8 @@
 // Segmentation on views rendered here by tools/synth (hairgraph-synth's library), against
 // their true masks: the curly capture's profiles, whose speckled skin under the frizz the
-// texture cue takes for hair (issue 6: guides ran down past the jaw through that face).
+// texture cue takes for hair (issue 6: guides ran down past the jaw through that face), and
+// the long capture's front views, whose neck and chest under sparse strands it took for hair
+// (issue 4).
 #include "segment.h"
 #include "synth.h"
 
@@ -20,13 +22,14 @@ struct RenderedView {
   cv::Mat photo, truth, strokes;  ///< the stroke image as the capture writes it
 };
 
-/// The curly capture's (hairgraph-synth --style curly --seed 1) views at these azimuths:
-/// the same pictures and strokes as in the full capture (both are seeded per view).
-std::vector<RenderedView> curlyViews(const std::vector<double>& azimuths) {
-  const fs::path dir = fs::temp_directory_path() / "hairgraph_segment_curly_capture";
+/// A capture's (hairgraph-synth --style `style` --seed 1) views at these azimuths: the same
+/// pictures and strokes as in the full capture (both are seeded per view).
+std::vector<RenderedView> renderViews(const std::string& style,
+                                      const std::vector<double>& azimuths) {
+  const fs::path dir = fs::temp_directory_path() / ("hairgraph_segment_" + style + "_capture");
   fs::remove_all(dir);
   SynthOptions o;
-  o.style = "curly";
+  o.style = style;
   o.seed = 1;
   o.azimuths = azimuths;
   makeSyntheticCapture(o, dir.string());
@@ -51,7 +54,7 @@ std::vector<RenderedView> curlyViews(const std::vector<double>& azimuths) {
 // strokes, the colours of the red one on the face and of the blue ones on the hair tell it
 // is not hair: 3.6 % / 2.7 % extra, IoU 0.81 / 0.83 -> 0.89 / 0.89.
 TEST(SegmentCapture, CurlyProfileFaceIsNotHair) {
-  const auto views = curlyViews({90, 270});
+  const auto views = renderViews("curly", {90, 270});
   for (size_t i = 0; i < views.size(); ++i) {
     const RenderedView& v = views[i];
     const char* name = i == 0 ? "090" : "270";
@@ -66,5 +69,29 @@ TEST(SegmentCapture, CurlyProfileFaceIsNotHair) {
     std::cout << name << ": IoU " << iou << ", extra " << 100 * extra << " % of the true hair\n";
     EXPECT_LT(extra, 0.06) << name;
     EXPECT_GE(iou, 0.87) << name;
+  }
+}
+
+// The front views of long hair: between the locks, sparse strands hang over the neck, the
+// chest and the shirt, whose strand texture started them as probable hair, and GrabCut kept
+// them (extra hair 32.7 % / 15.9 % of the true hair in 000 / 315, IoU 0.71 / 0.83). Under
+// the detected face, the neck's middle and whatever is far from the crown's hair colours
+// start as probably not hair: 14.5 % / 7.3 % extra, IoU 0.82 / 0.89. Without strokes (the
+// capture's strokes give the same figures: none is on the neck).
+TEST(SegmentCapture, LongFrontNeckAndChestAreNotHair) {
+  const auto views = renderViews("long", {0, 315});
+  for (size_t i = 0; i < views.size(); ++i) {
+    const RenderedView& v = views[i];
+    const char* name = i == 0 ? "000" : "315";
+    SegmentOptions opt;
+    opt.view = name;
+    const SegmentResult res = segmentHair(v.photo, StrokeLabels{}, opt);
+    ASSERT_TRUE(res.face_found) << name;
+    const double hair = cv::countNonZero(v.truth);
+    const double extra = cv::countNonZero(res.mask & ~v.truth) / hair;
+    const double iou = maskIoU(res.mask, v.truth);
+    std::cout << name << ": IoU " << iou << ", extra " << 100 * extra << " % of the true hair\n";
+    EXPECT_LT(extra, i == 0 ? 0.20 : 0.10) << name;
+    EXPECT_GE(iou, i == 0 ? 0.80 : 0.87) << name;
   }
 }
