@@ -25,7 +25,7 @@ packages=(
   libdlib-dev libblas-dev liblapack-dev libdlib-data
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev libfmt-dev libspdlog-dev nlohmann-json3-dev libxxhash-dev libzstd-dev zlib1g-dev python3 python3-venv
-  libcpp-httplib-dev
+  libcpp-httplib-dev libpng-dev libjpeg-dev libopenexr-dev
 )
 
 if [ "$install" = 1 ]; then
