@@ -4,6 +4,7 @@
 
 #include <embree3/rtcore.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
@@ -450,17 +451,23 @@ DiffuseResult diffuseOrientation(const GridFrame& f, const std::vector<float>& h
   if (hull.size() != f.size() || orientation.size() != f.size())
     throw Error("diffuse: hull/orientation grids do not match the grid size");
   DiffuseResult res;
-  auto t0 = std::chrono::steady_clock::now();
-  std::vector<Eigen::Vector3f> gn = meshVoxelNormals(f, growth);
-  res.seconds_growth = since(t0);
-  res.growth.assign(f.size(), 0);
-  for (size_t i = 0; i < f.size(); ++i) res.growth[i] = gn[i].squaredNorm() > 0;
-
-  t0 = std::chrono::steady_clock::now();
   std::vector<uint8_t> in_hull(f.size());
   for (size_t i = 0; i < f.size(); ++i) in_hull[i] = hull[i] > 0.5f;
-  res.inside_head = insideMesh(f, head, in_hull, p.max_escapes);
-  res.seconds_inside = since(t0);
+  // The growth normals are one thread's walk over the growth mesh: beside the head test.
+  std::vector<Eigen::Vector3f> gn;
+  tbb::parallel_invoke(
+      [&] {
+        const auto t = std::chrono::steady_clock::now();
+        gn = meshVoxelNormals(f, growth);
+        res.seconds_growth = since(t);
+      },
+      [&] {
+        const auto t = std::chrono::steady_clock::now();
+        res.inside_head = insideMesh(f, head, in_hull, p.max_escapes);
+        res.seconds_inside = since(t);
+      });
+  res.growth.assign(f.size(), 0);
+  for (size_t i = 0; i < f.size(); ++i) res.growth[i] = gn[i].squaredNorm() > 0;
 
   // Known: oriented outer voxels (observed), then growth voxels not already observed.
   std::vector<uint8_t> label(f.size(), kExcluded);
@@ -482,7 +489,7 @@ DiffuseResult diffuseOrientation(const GridFrame& f, const std::vector<float>& h
       label[i] = kUnknown;
     }
   }
-  t0 = std::chrono::steady_clock::now();
+  auto t0 = std::chrono::steady_clock::now();
   res.stats = solveLaplace(f, label, values, p.tolerance, p.max_iterations, p.cascade);
   // Hull voxels inside the head took no part (Neumann); give them the mean of their already
   // filled neighbours, layer by layer from the hair (a breadth-first fill), so that the

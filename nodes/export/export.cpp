@@ -155,11 +155,7 @@ ExportReport exportHair(const Strands& world, const Pose& pose, const TriMesh& g
     a.source_path = "hairgraph";
     writeApx(paths.apx, a);
   }
-  if (!paths.fbx.empty()) {
-    std::vector<FbxMesh> meshes{fbxMeshFrom(growth, "growth_mesh")};
-    if (head && opt.include_head) meshes.push_back(fbxMeshFrom(*head, "head"));
-    writeFbx(paths.fbx, meshes);
-  }
+  if (!paths.fbx.empty()) writeExportFbx(paths.fbx, growth, head, opt);
   r.tfx_vertices = opt.vertices;
   if (!paths.tfx.empty()) {
     const int tv = tfxVertexCount(opt.vertices);
@@ -183,6 +179,13 @@ ExportReport exportHair(const Strands& world, const Pose& pose, const TriMesh& g
   if (!paths.strands.empty()) writeStrands(paths.strands, g);
   if (!paths.picture.empty()) writeImage(paths.picture, guidesPicture(g, growth));
   return r;
+}
+
+void writeExportFbx(const std::string& path, const TriMesh& growth, const TriMesh* head,
+                    const ExportOptions& opt) {
+  std::vector<FbxMesh> meshes{fbxMeshFrom(growth, "growth_mesh")};
+  if (head && opt.include_head) meshes.push_back(fbxMeshFrom(*head, "head"));
+  writeFbx(path, meshes);
 }
 
 cv::Mat guidesPicture(const Strands& guides, const TriMesh& growth, int view_size) {

@@ -83,6 +83,11 @@ struct ExportReport {
 ExportReport exportHair(const Strands& world, const Pose& pose, const TriMesh& growth,
                         const TriMesh* head, const ExportOptions& opt, const ExportPaths& paths);
 
+/// The .fbx of exportHair: the growth mesh, and the head when given and opt.include_head. It
+/// needs no strands, so a caller may write it beside the rest (paths.fbx empty there).
+void writeExportFbx(const std::string& path, const TriMesh& growth, const TriMesh* head,
+                    const ExportOptions& opt);
+
 /// A picture for people: front (XY) and side (ZY) orthographic views of the guides (roots
 /// marked) over the growth mesh's vertices, template frame.
 cv::Mat guidesPicture(const Strands& guides, const TriMesh& growth, int view_size = 480);

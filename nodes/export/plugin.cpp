@@ -74,13 +74,9 @@ void runExport(NodeContext& ctx) {
   ctx.progress(0.0, "reading");
   const Strands strands = readStrands(ctx.input("strands"));
   const Pose pose = readPose(ctx.input("pose"));
-  TriMesh growth, head;
+  TriMesh growth;
   const bool has_head = ctx.hasInput("head");
-  // The two OBJ files take most of the node's reading time: one on each core.
-  tbb::parallel_invoke([&] { growth = readMesh(ctx.input("growth")); },
-                       [&] {
-                         if (has_head) head = readMesh(ctx.input("head"));
-                       });
+  growth = readMesh(ctx.input("growth"));  // small; the head (27 k vertices) is read below
 
   ExportOptions opt;
   opt.vertices = int(p.getInt("vertices"));
@@ -106,7 +102,18 @@ void runExport(NodeContext& ctx) {
   paths.picture = (std::filesystem::path(ctx.pictureDir()) / "guides.png").string();
 
   ctx.progress(0.2, "writing");
-  const ExportReport r = exportHair(strands, pose, growth, has_head ? &head : nullptr, opt, paths);
+  // Only the .fbx needs the head, whose OBJ takes most of the node's time to parse: it is
+  // read and written on one core while the guides and the other files are made on the other.
+  const std::string fbx_path = paths.fbx;
+  paths.fbx.clear();
+  ExportReport r;
+  tbb::parallel_invoke(
+      [&] {
+        TriMesh head;
+        if (has_head) head = readMesh(ctx.input("head"));
+        writeExportFbx(fbx_path, growth, has_head ? &head : nullptr, opt);
+      },
+      [&] { r = exportHair(strands, pose, growth, nullptr, opt, paths); });
   for (const auto& w : r.warnings) ctx.warn(w);
   if (r.guides.max_root_offset > 1.0)
     ctx.warn("a strand's root was " + std::to_string(r.guides.max_root_offset) +

@@ -8,6 +8,7 @@
 #include <hairgraph/node.h>
 #include <hairgraph/views.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 
 #include <cmath>
 #include <filesystem>
@@ -81,35 +82,40 @@ void run(NodeContext& ctx) {
   p.footprint = ctx.params().getFloat("footprint");
   p.border = int(ctx.params().getInt("border"));
   p.robust_rounds = int(ctx.params().getInt("robust_rounds"));
-  GridSet grid = readGrids(ctx.input("grid"));
-  const std::vector<float>& outer = grid.scalar("outer");
-
+  // The masks then the maps are read beside the grid.
   std::map<std::string, ViewMask> mask_of;
-  for (auto& m : readViewMasks(ctx, "orient3d")) {
-    const std::string name = m.view.name;
-    mask_of.emplace(name, std::move(m));
-  }
   std::vector<const InputFile*> maps;
-  for (const auto& in : ctx.inputs("orient")) {
-    if (!in.view) throw Error("orient3d: orientation map " + in.path + " has no view");
-    if (!mask_of.count(in.view->name)) {
-      ctx.warn("orient3d: view " + in.view->name + " has an orientation map but no mask; skipped");
-      continue;
+  std::vector<OrientView> views;
+  auto readViews = [&] {
+    for (auto& m : readViewMasks(ctx, "orient3d")) {
+      const std::string name = m.view.name;
+      mask_of.emplace(name, std::move(m));
     }
-    maps.push_back(&in);
-  }
-  std::vector<OrientView> views(maps.size());
-  tbb::parallel_for(size_t(0), maps.size(), [&](size_t i) {
-    const InputFile& in = *maps[i];
-    const ViewMask& m = mask_of.at(in.view->name);
-    OrientView& v = views[i];
-    v.mask = m.mask;
-    v.camera = m.camera;
-    v.orient = readOrientMap(in.path);
-    if (v.orient.angle.size() != v.mask.size())
-      throw Error("orient3d: orientation map " + in.path + " and mask " + m.path +
-                  " differ in size");
-  });
+    for (const auto& in : ctx.inputs("orient")) {
+      if (!in.view) throw Error("orient3d: orientation map " + in.path + " has no view");
+      if (!mask_of.count(in.view->name)) {
+        ctx.warn("orient3d: view " + in.view->name +
+                 " has an orientation map but no mask; skipped");
+        continue;
+      }
+      maps.push_back(&in);
+    }
+    views.resize(maps.size());
+    tbb::parallel_for(size_t(0), maps.size(), [&](size_t i) {
+      const InputFile& in = *maps[i];
+      const ViewMask& m = mask_of.at(in.view->name);
+      OrientView& v = views[i];
+      v.mask = m.mask;
+      v.camera = m.camera;
+      v.orient = readOrientMap(in.path);
+      if (v.orient.angle.size() != v.mask.size())
+        throw Error("orient3d: orientation map " + in.path + " and mask " + m.path +
+                    " differ in size");
+    });
+  };
+  GridSet grid;
+  tbb::parallel_invoke([&] { grid = readGrids(ctx.input("grid")); }, readViews);
+  const std::vector<float>& outer = grid.scalar("outer");
   if (views.size() < 2) throw Error("orient3d: need at least two views with orientation maps");
   ctx.progress(0.2, "lifting");
   Orient3dResult r = computeOrientation3d(grid.frame, outer, views, p);
