@@ -82,6 +82,8 @@ def main():
         for k in ("cold", "noop", "one", "cold_cpu", "noop_cpu", "one_cpu"):
             best[k] = min(best[k], r[k])
         best["peak"] = max(best["peak"], r["peak"])
+        for i, secs in r["one_by_id"].items():
+            best["one_by_id"][i] = min(best["one_by_id"].get(i, secs), secs)
         for t, secs in r["by_type"].items():
             best["by_type"][t] = [min(a, b) for a, b in zip(best["by_type"][t], secs)]
     report(best, args)
@@ -113,7 +115,8 @@ def once(args):
             "by_type": by_type,
             "noop_cached": sum(n["status"] == "cached" for n in noop_rep["nodes"]),
             "noop_nodes": len(noop_rep["nodes"]),
-            "one_ran": [n["id"] for n in one_rep["nodes"] if n["status"] == "ran"]}
+            "one_ran": [n["id"] for n in one_rep["nodes"] if n["status"] == "ran"],
+            "one_by_id": {n["id"]: n["seconds"] for n in one_rep["nodes"] if n["status"] == "ran"}}
 
 
 def report(r, args):
@@ -129,13 +132,18 @@ def report(r, args):
     print(f"no-op rerun        {r['noop']:7.2f} s   CPU {r['noop_cpu']:6.2f} s   ({r['noop_cached']}/{r['noop_nodes']} cached)")
     print(f"one-view rerun     {r['one']:7.2f} s   CPU {r['one_cpu']:6.2f} s   ({100 * r['one'] / r['cold']:.0f} % of cold wall, "
           f"{100 * r['one_cpu'] / r['cold_cpu']:.0f} % of cold CPU; ran: {', '.join(r['one_ran'])})")
+    # The one-view rerun is one chain: where its time goes, node by node (fastest of --repeat).
+    print("one-view rerun, per node (s): " +
+          ", ".join(f"{i} {secs:.2f}" for i, secs in r["one_by_id"].items() if not i.startswith("overlay")) +
+          f"; overlays {sum(v for i, v in r['one_by_id'].items() if i.startswith('overlay')):.2f} in all")
     print(f"paper: about 30 s after the last segmentation, laptop with a GPU")
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"cold_seconds": r["cold"], "noop_seconds": r["noop"], "one_view_seconds": r["one"],
                        "cold_cpu_seconds": r["cold_cpu"], "noop_cpu_seconds": r["noop_cpu"],
                        "one_view_cpu_seconds": r["one_cpu"], "peak_rss_mb": r["peak"],
-                       "per_type": r["by_type"], "one_view_ran": r["one_ran"]}, f, indent=2)
+                       "per_type": r["by_type"], "one_view_ran": r["one_ran"],
+                       "one_view_per_node": r["one_by_id"]}, f, indent=2)
 
 
 if __name__ == "__main__":

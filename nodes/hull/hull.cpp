@@ -58,18 +58,49 @@ GridFrame frameForBox(const Eigen::AlignedBox3d& box, int resolution) {
 
 std::vector<uint8_t> countHairViews(const GridFrame& f, const std::vector<MaskView>& views) {
   std::vector<uint8_t> votes(f.size(), 0);
-  std::vector<detail::AffineProjection> proj;
-  for (const auto& v : views) proj.emplace_back(v.camera);
+  // A voxel centre's x, y and z each depend on one index, and the projection is affine: its
+  // products are taken once per index and view, and each voxel adds them in the order
+  // AffineProjection's a * p + b does ((a0 x + a1 y) + a2 z) + b, so the pixels are the same
+  // bit for bit (HullVotes.SeparableSumsAreTheProjection) at a fraction of the work.
+  struct Terms {
+    std::vector<double> x[2], y[2], z[2];
+    double b[2];
+  };
+  std::vector<Terms> terms(views.size());
+  for (size_t vi = 0; vi < views.size(); ++vi) {
+    const detail::AffineProjection pr(views[vi].camera);
+    Terms& t = terms[vi];
+    for (int r = 0; r < 2; ++r) {
+      t.b[r] = pr.b(r);
+      t.x[r].resize(size_t(f.nx));
+      t.y[r].resize(size_t(f.ny));
+      t.z[r].resize(size_t(f.nz));
+      for (int i = 0; i < f.nx; ++i)
+        t.x[r][size_t(i)] = pr.a(r, 0) * (f.origin.x() + f.voxel * double(i));
+      for (int j = 0; j < f.ny; ++j)
+        t.y[r][size_t(j)] = pr.a(r, 1) * (f.origin.y() + f.voxel * double(j));
+      for (int k = 0; k < f.nz; ++k)
+        t.z[r][size_t(k)] = pr.a(r, 2) * (f.origin.z() + f.voxel * double(k));
+    }
+  }
   tbb::parallel_for(0, f.nz, [&](int k) {
     for (size_t vi = 0; vi < views.size(); ++vi) {
       const cv::Mat& m = views[vi].mask;
-      for (int j = 0; j < f.ny; ++j)
+      const Terms& t = terms[vi];
+      const double* tx0 = t.x[0].data();
+      const double* tx1 = t.x[1].data();
+      const double z0 = t.z[0][size_t(k)], z1 = t.z[1][size_t(k)];
+      for (int j = 0; j < f.ny; ++j) {
+        const double y0 = t.y[0][size_t(j)], y1 = t.y[1][size_t(j)];
+        uint8_t* out = &votes[f.index(0, j, k)];
         for (int i = 0; i < f.nx; ++i) {
-          const Eigen::Vector2d px = proj[vi](f.center(i, j, k));
-          const int c = int(std::floor(px.x())), r = int(std::floor(px.y()));
+          const double col = ((tx0[i] + y0) + z0) + t.b[0];
+          const double row = ((tx1[i] + y1) + z1) + t.b[1];
+          const int c = int(std::floor(col)), r = int(std::floor(row));
           if (c < 0 || r < 0 || c >= m.cols || r >= m.rows) continue;  // unseen = not hair
-          if (m.at<uint8_t>(r, c) >= 128) ++votes[f.index(i, j, k)];
+          if (m.ptr<uint8_t>(r)[c] >= 128) ++out[i];
         }
+      }
     }
   });
   return votes;

@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <opencv2/imgproc.hpp>
+#include <random>
 
 using namespace hairgraph;
 
@@ -177,4 +178,42 @@ TEST(Hull, FillMaskHolesFillsOnlyEnclosedNotHair) {
   EXPECT_EQ(f.at<uint8_t>(5, 5), 0);      // background
   EXPECT_EQ(cv::countNonZero((f >= 128) & (m < 128)), int(filled));
   EXPECT_EQ(cv::countNonZero((m >= 128) & (f < 128)), 0);  // hair stays hair
+}
+
+// countHairViews adds per-index products instead of projecting every voxel centre: the votes
+// must be exactly those of projecting each centre with AffineProjection (same pixel for every
+// voxel, also on pixel edges), for tilted, rolled and scaled cameras and an odd frame.
+TEST(HullVotes, SeparableSumsAreTheProjection) {
+  std::mt19937 rng(7);
+  std::vector<MaskView> views;
+  const int w = 301, h = 377;
+  for (int v = 0; v < 8; ++v) {
+    Camera c = Camera::nominal("v" + std::to_string(v), 45.0 * v + 3.3, w, h);
+    c.elevation_deg = v == 2 ? 12.5 : 0.0;
+    c.roll_deg = v == 5 ? -7.25 : 0.0;
+    c.scale = v == 6 ? 1.37 : 1.0;
+    cv::Mat m(h, w, CV_8UC1);
+    cv::randu(m, 0, 256);
+    views.push_back({c, m});
+  }
+  GridFrame f;
+  f.nx = 37, f.ny = 29, f.nz = 23;
+  f.voxel = 4.75;  // centres land on pixel edges now and then
+  f.origin = Eigen::Vector3d(-88.0, -61.5, -50.25);
+  const std::vector<uint8_t> votes = countHairViews(f, views);
+  size_t differ = 0, some = 0;
+  for (int k = 0; k < f.nz; ++k)
+    for (int j = 0; j < f.ny; ++j)
+      for (int i = 0; i < f.nx; ++i) {
+        int n = 0;
+        for (const auto& v : views) {
+          const Eigen::Vector2d px = detail::AffineProjection(v.camera)(f.center(i, j, k));
+          const int c = int(std::floor(px.x())), r = int(std::floor(px.y()));
+          if (c >= 0 && r >= 0 && c < w && r < h && v.mask.at<uint8_t>(r, c) >= 128) ++n;
+        }
+        differ += votes[f.index(i, j, k)] != n;
+        some += n > 0;
+      }
+  EXPECT_EQ(differ, 0u);
+  EXPECT_GT(some, f.size() / 2);  // the frame is seen, not off every image
 }
