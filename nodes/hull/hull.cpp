@@ -56,6 +56,15 @@ GridFrame frameForBox(const Eigen::AlignedBox3d& box, int resolution) {
   return f;
 }
 
+namespace {
+// int(std::floor(x)) for pixel coordinates (|x| far below INT_MAX) without the libm call:
+// truncation rounds toward zero, one less is the floor where that rounded up.
+inline int floorToInt(double x) {
+  const int t = int(x);
+  return t > x ? t - 1 : t;
+}
+}  // namespace
+
 std::vector<uint8_t> countHairViews(const GridFrame& f, const std::vector<MaskView>& views) {
   std::vector<uint8_t> votes(f.size(), 0);
   // A voxel centre's x, y and z each depend on one index, and the projection is affine: its
@@ -86,6 +95,9 @@ std::vector<uint8_t> countHairViews(const GridFrame& f, const std::vector<MaskVi
   tbb::parallel_for(0, f.nz, [&](int k) {
     for (size_t vi = 0; vi < views.size(); ++vi) {
       const cv::Mat& m = views[vi].mask;
+      const int cols = m.cols, rows = m.rows;
+      const uint8_t* px = m.data;
+      const size_t step = m.step[0];
       const Terms& t = terms[vi];
       const double* tx0 = t.x[0].data();
       const double* tx1 = t.x[1].data();
@@ -96,9 +108,9 @@ std::vector<uint8_t> countHairViews(const GridFrame& f, const std::vector<MaskVi
         for (int i = 0; i < f.nx; ++i) {
           const double col = ((tx0[i] + y0) + z0) + t.b[0];
           const double row = ((tx1[i] + y1) + z1) + t.b[1];
-          const int c = int(std::floor(col)), r = int(std::floor(row));
-          if (c < 0 || r < 0 || c >= m.cols || r >= m.rows) continue;  // unseen = not hair
-          if (m.ptr<uint8_t>(r)[c] >= 128) ++out[i];
+          const int c = floorToInt(col), r = floorToInt(row);
+          if (c < 0 || r < 0 || c >= cols || r >= rows) continue;  // unseen = not hair
+          if (px[size_t(r) * step + size_t(c)] >= 128) ++out[i];
         }
       }
     }
