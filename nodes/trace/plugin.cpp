@@ -62,6 +62,9 @@ const NodeSpec& spec() {
                   "hair layer instead of ending the strand (0 = off)"),
         paramSpec("slide_max_deg", ParamType::Float, "90", 0, 180,
                   "depth slide: largest turn of a slid step (degrees)"),
+        paramSpec("slide_below", ParamType::Float, "0", 0, 1000,
+                  "depth slide: a step slides only where at least this many hull voxels lie "
+                  "below it (voxels; 0 = everywhere)"),
     };
     return n;
   }();
@@ -84,6 +87,7 @@ void run(NodeContext& ctx) {
   tp.depth_max = p.getFloat("depth_max");
   tp.slide_max_steps = static_cast<int>(p.getInt("slide_steps"));
   tp.slide_max_deg = p.getFloat("slide_max_deg");
+  tp.slide_below = p.getFloat("slide_below");
 
   if (tp.bend_deg > tp.theta_max_deg)
     ctx.warn(

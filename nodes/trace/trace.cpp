@@ -263,6 +263,25 @@ void OrientationField::computeDepth() {
         depth_[idx] = std::min(depth_[idx], float(run));
       }
     }
+  // Hull voxels below each voxel in its column, down to the first one outside the hull (the
+  // head does not end the run: hair lies on it).
+  below_.assign(f.size(), 0.0f);
+  for (int k = 0; k < f.nz; ++k)
+    for (int i = 0; i < f.nx; ++i) {
+      int run = 0;  // hull voxels strictly below j
+      for (int j = 0; j < f.ny; ++j) {
+        const size_t idx = f.index(i, j, k);
+        below_[idx] = float(run);
+        run = hull_[idx] > 0.5f ? run + 1 : 0;
+      }
+    }
+}
+
+double OrientationField::hullBelow(const Eigen::Vector3d& p_world) const {
+  if (depth_.empty()) throw Error("trace: hullBelow needs OrientationField(grids, true)");
+  size_t idx;
+  if (!nearestVoxel(frame_, p_world, idx)) return 0.0;
+  return below_.empty() ? 0.0 : below_[idx];
 }
 
 double OrientationField::depth(const Eigen::Vector3d& p_world) const {
@@ -364,7 +383,7 @@ TraceStop traceStrand(const OrientationField& field, const Eigen::Vector3d& p0,
       }
       const Eigen::Vector3d slid = q - p;
       if (field.depth(q) <= params.depth_max && slid.norm() > 1e-9 &&
-          slid.normalized().dot(dir) >= cos_slide) {
+          slid.normalized().dot(dir) >= cos_slide && field.hullBelow(q) >= params.slide_below) {
         // A displacement, not a new heading: the strand keeps following the field.
         ++slides;
         next = p + delta * slid.normalized();

@@ -38,6 +38,9 @@ struct TraceParams {
   /// stays the field's. 0 = off (the default graph's choice, see the README).
   int slide_max_steps = 0;
   double slide_max_deg = 90;  ///< largest angle between a slid step and the field's
+  /// Depth slide: a step slides only where at least this many hull voxels lie below its end
+  /// in its column (OrientationField::hullBelow; 0 = everywhere).
+  double slide_below = 0;
 };
 
 /// Why a strand stopped (for statistics).
@@ -89,11 +92,15 @@ class OrientationField {
   /// Error unless built with_depth.
   double depth(const Eigen::Vector3d& p_world) const;
   const std::vector<float>& depthGrid() const { return depth_; }  ///< empty without depth
+  /// Hull voxels below the nearest voxel in its column, down to the first voxel outside the
+  /// hull (0 outside the grid, or without a hull). Throws Error unless built with_depth.
+  double hullBelow(const Eigen::Vector3d& p_world) const;
 
  private:
   void computeDepth();  // exact 2D Euclidean distance transform per slice + column runs
   GridFrame frame_;
   std::vector<float> depth_;
+  std::vector<float> below_;
   const Eigen::Vector3f* orientation_ = nullptr;
   const float* hull_ = nullptr;
   const float* head_ = nullptr;

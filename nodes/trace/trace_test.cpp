@@ -371,6 +371,51 @@ TEST(TraceDepth, SlideCarriesAStrandDownTheLayerInsteadOfIntoTheCore) {
   EXPECT_EQ(traceStrand(f, root, normal, p, out), TraceStop::Depth);
 }
 
+TEST(TraceDepth, SlideOnlyWhereTheHullGoesOnBelow) {
+  // The wall of the test above onto a block 18 voxels tall (hair lying on the shoulders: the
+  // hull goes on far below) and onto one 4 voxels tall (a tail near the bottom of the hull,
+  // where the hair ends). With slide_below 10 the strand still slides down the tall block's
+  // side to its bottom; at the shallow block it stops where it enters, as without the slide,
+  // while an unguarded slide carries it down to the hull's bottom.
+  const int n = 41;
+  auto hullWithBlockFrom = [](double bottom) {
+    return [bottom](const Vector3d& c) {
+      const bool z = c.z() >= 2 && c.z() <= 38;
+      const bool wall = c.x() >= 8 && c.x() <= 12 && c.y() > 20 && c.y() <= 38;
+      const bool block = c.x() >= 2 && c.x() <= 38 && c.y() >= bottom && c.y() <= 20;
+      return z && (wall || block);
+    };
+  };
+  auto down = [](const Vector3d&) { return Vector3d(0, -1, 0); };
+  const GridSet tall = makeGrid(n, 1.0, down, hullWithBlockFrom(2));
+  const GridSet shallow = makeGrid(n, 1.0, down, hullWithBlockFrom(17));
+  const OrientationField ft(tall, true), fs(shallow, true);
+  // The hull below a voxel, in its column: the tall block's y 2..20 and the wall above it.
+  EXPECT_NEAR(ft.hullBelow({20, 10, 20}), 8, 1e-6);
+  EXPECT_NEAR(ft.hullBelow({10, 30, 20}), 28, 1e-6);
+  EXPECT_NEAR(fs.hullBelow({10, 30, 20}), 13, 1e-6);
+  EXPECT_EQ(ft.hullBelow({20, 30, 20}), 0);  // outside the hull, beside the wall
+  EXPECT_EQ(ft.hullBelow({20, 2, 20}), 0);   // the block's bottom layer
+  EXPECT_THROW(OrientationField(tall).hullBelow({20, 10, 20}), Error);
+
+  TraceParams p = rawParams();
+  p.bend_deg = 0;
+  p.depth_max = 5;
+  p.slide_max_steps = 100;
+  const Vector3d root(10, 38, 20), normal(0, -1, 0);
+  std::vector<Vector3f> out;
+  // Unguarded, the strand slides down the shallow block too, to the bottom of the hull.
+  traceStrand(fs, root, normal, p, out);
+  EXPECT_LT(out.back().y(), 17.5);
+  p.slide_below = 10;
+  EXPECT_NE(traceStrand(ft, root, normal, p, out), TraceStop::Depth);
+  EXPECT_LT(out.back().y(), 6);  // the tall block: down its side to the bottom
+  for (const auto& q : out) EXPECT_LE(ft.depth(q.cast<double>()), 5.0);
+  EXPECT_EQ(traceStrand(fs, root, normal, p, out), TraceStop::Depth);
+  EXPECT_GT(out.back().y(), 18);  // the shallow block: ends on entering it
+  for (const auto& q : out) EXPECT_LE(fs.depth(q.cast<double>()), 5.0);
+}
+
 TEST(TraceMasks, StrandLeavingAKnownMaskStops) {
   // Two views (front, side) of a 100 x 100 image, nominal cameras (world = pixels, image
   // centre at the origin); hair where x < 10 in the front view and everywhere in the side
