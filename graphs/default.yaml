@@ -77,6 +77,13 @@ nodes:
     # mask_margin 2) ends strands seen off the hair in two views, the head's silhouette
     # counting as hair. Guides > 2 cm out of the true hair (5000 true strands) short 2 -> 0,
     # long 28 -> 0, wavy 26 -> 3, curly 35 -> 18; F1 @5 mm short 0.665 -> 0.691, others +-0.01.
+    # Here, the depth slide (ours): up to 12 steps that would break the depth test slide back
+    # into the hair layer (hair lying on the shoulders, where the hull is a solid block), but
+    # only where at least 16 hull voxels lie below (not tails near the hull's bottom, which
+    # would run on below the hair's end); and theta_max 60 (the paper: 50). Every true
+    # strand, F1 @5 mm: short 0.757, bob 0.792 -> 0.815, long 0.519 -> 0.616, wavy 0.656 ->
+    # 0.661, curly 0.191; guides > 2 cm out unchanged (0 / 0 / 0 / 3 / 0).
+    params: { slide_steps: 12, slide_below: 16, theta_max: 60 }
   trim:
     type: trim
     inputs:
