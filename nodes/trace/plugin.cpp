@@ -149,6 +149,6 @@ void run(NodeContext& ctx) {
 }  // namespace
 
 HAIRGRAPH_NODE_ENTRY {
-  static const NodeDescriptor d{kAbiVersion, "trace", 6, &spec, &run};
+  static const NodeDescriptor d{kAbiVersion, "trace", 7, &spec, &run};
   return &d;
 }
