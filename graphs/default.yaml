@@ -81,8 +81,9 @@ nodes:
     # into the hair layer (hair lying on the shoulders, where the hull is a solid block), but
     # only where at least 16 hull voxels lie below (not tails near the hull's bottom, which
     # would run on below the hair's end); and theta_max 60 (the paper: 50). Every true
-    # strand, F1 @5 mm: short 0.757, bob 0.792 -> 0.815, long 0.519 -> 0.616, wavy 0.656 ->
-    # 0.661, curly 0.191; guides > 2 cm out unchanged (0 / 0 / 0 / 3 / 0).
+    # strand, F1 @5 mm (segment version 6): short 0.757, bob 0.792 -> 0.815, long 0.516 ->
+    # 0.620, wavy 0.657 -> 0.658, curly 0.191 -> 0.193; guides > 2 cm out unchanged
+    # (0 / 0 / 0 / 1 / 0).
     params: { slide_steps: 12, slide_below: 16, theta_max: 60 }
   trim:
     type: trim
