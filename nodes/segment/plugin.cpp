@@ -150,7 +150,7 @@ void run(NodeContext& ctx) {
   ctx.progress(1.0);
 }
 
-const NodeDescriptor kDescriptor{kAbiVersion, "segment", 6, &spec, &run};
+const NodeDescriptor kDescriptor{kAbiVersion, "segment", 7, &spec, &run};
 
 }  // namespace
 

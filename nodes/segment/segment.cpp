@@ -36,6 +36,9 @@ constexpr int kColourMinSamples = 200;  ///< fewer stroke pixels of either kind:
 // Neck and chest under the face box (tuned on the synthetic long, wavy and curly captures).
 constexpr double kNeckCore = 0.3;    ///< this share of the box's width off each side: the neck
 constexpr double kCrownRows = 0.15;  ///< the crown's hair samples: above this share of the box
+// Off-hair chromaticity where no face was found (tuned on the synthetic captures).
+constexpr double kCrownShare = 0.1;       ///< crown: this top share of the silhouette's rows
+constexpr double kOffHairMinArea = 0.01;  ///< regions under this share of the image stay
 
 /// Largest detected face (image coordinates), or an empty rect. Retries on a 2x image when
 /// the face is small.
@@ -246,6 +249,40 @@ void markNeckAndChest(const cv::Mat& lab, const cv::Rect& face, cv::Mat& trimap)
       if (core || (!hair.empty() && hair.distance(lab.at<cv::Vec3f>(y, x)) > kColourGate))
         t = cv::GC_PR_BGD;
     }
+}
+
+/// Where no face was found (profiles, back views), the shirt shows between and under the
+/// lower locks, and sparse strands over it give it a strand texture: the texture cue started
+/// it as probable hair and GrabCut kept it (wavy 180: 26.6 % of the true hair extra). The top
+/// of the silhouette is the crown's hair; large regions of probable hair whose chromaticity
+/// (Lab a, b: brown hair, its shadows and skin differ in lightness, the shirt in hue) is far
+/// from every crown colour start probably not hair. Small ones are left: a collar's edge
+/// moved to the background shifts GrabCut's colour models enough to give it a jaw's outline.
+void markOffHairChroma(const cv::Mat& lab, int sil_top, int sil_bottom, cv::Mat& trimap) {
+  if (sil_bottom <= sil_top) return;
+  const int W = trimap.cols, H = trimap.rows;
+  auto chroma = [&](int y, int x) {
+    cv::Vec3f c = lab.at<cv::Vec3f>(y, x);
+    c[0] = 0.0f;
+    return c;
+  };
+  std::vector<cv::Vec3f> crown;
+  const int crown_end = sil_top + int(kCrownShare * (sil_bottom - sil_top));
+  for (int y = sil_top; y < crown_end; ++y)
+    for (int x = 0; x < W; ++x)
+      if (trimap.at<uint8_t>(y, x) == cv::GC_PR_FGD) crown.push_back(chroma(y, x));
+  const ColourModel hair = fitColours(crown, 5, 2.5f);
+  if (hair.empty()) return;
+  cv::Mat far = cv::Mat::zeros(trimap.size(), CV_8U);
+  for (int y = sil_top; y < H; ++y)
+    for (int x = 0; x < W; ++x)
+      if (trimap.at<uint8_t>(y, x) == cv::GC_PR_FGD && hair.distance(chroma(y, x)) > kColourGate)
+        far.at<uint8_t>(y, x) = 255;
+  cv::Mat cc, stats, centroids;
+  const int n = cv::connectedComponentsWithStats(far, cc, stats, centroids, 8, CV_32S);
+  for (int i = 1; i < n; ++i)
+    if (stats.at<int>(i, cv::CC_STAT_AREA) >= kOffHairMinArea * W * H)
+      trimap.setTo(cv::GC_PR_BGD, cc == i);
 }
 
 }  // namespace detail
@@ -713,9 +750,9 @@ cv::Mat autoTrimap(const cv::Mat& bgr, bool* face_found, cv::Rect* face_out, cv:
           if (t == cv::GC_PR_FGD) t = cv::GC_PR_BGD;
         }
     markNeckAndChest(lab, face, trimap);
+  } else {
+    markOffHairChroma(lab, sil_top, sil_bottom, trimap);
   }
-  (void)sil_top;
-  (void)sil_bottom;
   return trimap;
 }
 

@@ -2,7 +2,7 @@
 // their true masks: the curly capture's profiles, whose speckled skin under the frizz the
 // texture cue takes for hair (issue 6: guides ran down past the jaw through that face), and
 // the long capture's front views, whose neck and chest under sparse strands it took for hair
-// (issue 4).
+// (issue 4), and the back of wavy hair, whose shirt under the lower locks it took for hair.
 #include "segment.h"
 #include "synth.h"
 
@@ -94,4 +94,25 @@ TEST(SegmentCapture, LongFrontNeckAndChestAreNotHair) {
     EXPECT_LT(extra, i == 0 ? 0.20 : 0.10) << name;
     EXPECT_GE(iou, i == 0 ? 0.80 : 0.87) << name;
   }
+}
+
+// The back of wavy hair: the shirt shows under and between the lower locks, and the sparse
+// strands over it gave it a strand texture, so it started as probable hair and GrabCut kept
+// it (extra hair 26.6 % of the true hair, IoU 0.74). No face is found; the shirt's hue is
+// far from every colour of the crown, and the large region of it starts as probably not
+// hair: 2.5 % extra, IoU 0.85. Without strokes (the capture's give the same figures).
+TEST(SegmentCapture, WavyBackShirtIsNotHair) {
+  const auto views = renderViews("wavy", {180});
+  ASSERT_EQ(views.size(), 1u);
+  const RenderedView& v = views[0];
+  SegmentOptions opt;
+  opt.view = "180";
+  opt.find_face = false;  // as the node runs it: no face can show behind the head
+  const cv::Mat mask = segmentHair(v.photo, StrokeLabels{}, opt).mask;
+  const double hair = cv::countNonZero(v.truth);
+  const double extra = cv::countNonZero(mask & ~v.truth) / hair;
+  const double iou = maskIoU(mask, v.truth);
+  std::cout << "180: IoU " << iou << ", extra " << 100 * extra << " % of the true hair\n";
+  EXPECT_LT(extra, 0.08);
+  EXPECT_GE(iou, 0.82);
 }
