@@ -10,8 +10,11 @@
 
 #include <filesystem>
 #include <opencv2/imgproc.hpp>
+#include <string>
 
 #include "hairgraph/image.h"
+
+#include <unistd.h>
 
 using namespace hairgraph;
 namespace fs = std::filesystem;
@@ -26,7 +29,9 @@ struct RenderedView {
 /// pictures and strokes as in the full capture (both are seeded per view).
 std::vector<RenderedView> renderViews(const std::string& style,
                                       const std::vector<double>& azimuths) {
-  const fs::path dir = fs::temp_directory_path() / ("hairgraph_segment_" + style + "_capture");
+  // One folder per process: other checkouts' test runs on the machine render the same views.
+  const fs::path dir = fs::temp_directory_path() /
+                       ("hairgraph_segment_" + style + "_capture_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   SynthOptions o;
   o.style = style;
