@@ -4,6 +4,7 @@
 #include "hairgraph/paths.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -162,8 +163,9 @@ TEST(Segment, ResizingKeepsThinStrokes) {
 }
 
 TEST(Segment, StrokeListYaml) {
-  const std::string path =
-      (std::filesystem::temp_directory_path() / "hg_strokes_test.yaml").string();
+  const std::string path = (std::filesystem::temp_directory_path() /
+                            ("hg_strokes_test_" + std::to_string(::getpid()) + ".yaml"))
+                               .string();
   {
     std::ofstream f(path);
     f << "version: 1\nsize: [270, 360]\nstrokes:\n"

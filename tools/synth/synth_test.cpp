@@ -11,6 +11,7 @@
 #include <hairgraph/pose.h>
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 #include <opencv2/imgproc.hpp>
 
 #include <cmath>
@@ -170,7 +171,8 @@ TEST(Render, OrientationTruthOfStraightLinesIsTheirAngle) {
 }
 
 TEST(Capture, TruthFilesLoadWithTheCoreReadersAndAgree) {
-  const fs::path dir = fs::temp_directory_path() / "hairgraph_synth_test_capture";
+  const fs::path dir =
+      fs::temp_directory_path() / ("hairgraph_synth_test_capture_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   SynthOptions o;
   o.style = "bob";
