@@ -76,6 +76,7 @@ nodes:
     type: trim
     inputs:
       strands: trace.strands
+      pose: pose.pose  # u_depth (ours, 2 cm) is measured in template cm
   export:
     type: export
     inputs:

@@ -2,6 +2,7 @@
 #include "trim.h"
 
 #include <algorithm>
+#include <vector>
 
 namespace hairgraph {
 
@@ -22,7 +23,27 @@ size_t uShapeKeep(const Eigen::Vector3f* p, size_t n, double mu) {
   return n;  // unreachable when rising > 0, kept for safety
 }
 
-Strands trimStrands(const Strands& in, double mu, TrimStats* stats) {
+size_t deepUKeep(const Eigen::Vector3f* p, size_t n, double depth) {
+  if (n < 3 || !(depth > 0)) return n;
+  // after[k]: the highest y from k on; a vertex is a U's bottom when both the highest before it
+  // and the highest after it are more than depth above it.
+  std::vector<float> after(n);
+  after[n - 1] = p[n - 1].y();
+  for (size_t k = n - 1; k-- > 0;) after[k] = std::max(after[k + 1], p[k].y());
+  float before = p[0].y();
+  for (size_t k = 1; k + 1 < n; ++k) {
+    before = std::max(before, p[k].y());
+    if (before - p[k].y() > depth && after[k] - p[k].y() > depth) {
+      // The first such vertex can be on the dip's way down: keep on to its lowest point.
+      size_t j = k;
+      while (j + 1 < n && p[j + 1].y() <= p[j].y()) ++j;
+      return std::max<size_t>(j + 1, 2);
+    }
+  }
+  return n;
+}
+
+Strands trimStrands(const Strands& in, double mu, TrimStats* stats, double deep_u) {
   Strands out;
   out.points.reserve(in.points.size());
   out.offsets.reserve(in.offsets.size());
@@ -30,7 +51,9 @@ Strands trimStrands(const Strands& in, double mu, TrimStats* stats) {
   st.strands = in.count();
   for (size_t s = 0; s < in.count(); ++s) {
     const size_t n = in.size(s);
-    const size_t keep = uShapeKeep(in.strand(s), n, mu);
+    const size_t paper = uShapeKeep(in.strand(s), n, mu);
+    const size_t keep = deepUKeep(in.strand(s), paper, deep_u);
+    if (keep < paper && paper == n) ++st.deep_trimmed;
     if (keep < n) {
       ++st.trimmed;
       st.points_removed += n - keep;

@@ -87,3 +87,39 @@ TEST(Trim, OneStrandInOneStrandOut) {
   }
   EXPECT_EQ(st.strands, 50u);
 }
+
+// A curl that sinks 4 units and climbs back 3 in small steps with many small falls on the way:
+// too few rising vertices for the paper's count (it keeps it), deep enough for the deep-U rule,
+// which cuts it at its lowest point; a shallower climb (1 unit) is kept.
+TEST(Trim, DeepURuleCutsASlowClimbTheCountMisses) {
+  std::vector<Vector3f> c;
+  for (int k = 0; k <= 40; ++k) c.emplace_back(0.05f * k, 10.f - 0.1f * k, 0.f);  // to y 6
+  const size_t bottom = c.size() - 1;
+  float y = 6.f;
+  for (int k = 0; k < 10; ++k) {  // up 0.5, down 0.2, three times a unit of climb: +3 in all
+    for (int u = 0; u < 5; ++u) c.emplace_back(2.f + 0.1f * k, y += 0.1f, 0.f);
+    for (int d = 0; d < 8; ++d) c.emplace_back(2.f + 0.1f * k, y -= 0.025f, 0.f);
+  }
+  ASSERT_NEAR(y - 6.f, 3.f, 1e-3);
+  ASSERT_EQ(uShapeKeep(c.data(), c.size(), 0.3), c.size());  // the paper's count keeps it
+  EXPECT_EQ(deepUKeep(c.data(), c.size(), 2.0), bottom + 1);
+  EXPECT_EQ(deepUKeep(c.data(), c.size(), 3.5), c.size());  // not that deep
+  EXPECT_EQ(deepUKeep(c.data(), c.size(), 0.0), c.size());  // off
+  TrimStats st;
+  const Strands t = trimStrands(one(c), 0.3, &st, 2.0);
+  EXPECT_EQ(t.size(0), bottom + 1);
+  EXPECT_EQ(st.trimmed, 1u);
+  EXPECT_EQ(st.deep_trimmed, 1u);
+  EXPECT_FLOAT_EQ(t.strand(0)[bottom].y(), 6.f);
+}
+
+// Strands that only fall, and an S whose tip lifts less than the depth, are never cut by it.
+TEST(Trim, DeepURuleKeepsFallsAndShallowTips) {
+  std::vector<Vector3f> fall, s;
+  for (int k = 0; k < 30; ++k) fall.emplace_back(std::sin(0.5f * k), 10.f - 0.4f * k, 0.f);
+  for (int k = 0; k < 30; ++k) s.emplace_back(0.f, 10.f - 0.4f * k, 0.1f * k);
+  for (int k = 1; k <= 6; ++k) s.emplace_back(0.f, s[29].y() + 0.25f * k, 3.f);  // +1.5
+  EXPECT_EQ(deepUKeep(fall.data(), fall.size(), 2.0), fall.size());
+  EXPECT_EQ(deepUKeep(s.data(), s.size(), 2.0), s.size());
+  EXPECT_EQ(deepUKeep(s.data(), s.size(), 1.0), 30u);  // deeper than 1: cut at the bottom
+}

@@ -37,7 +37,7 @@ nodes:
               head: pose.head }
   trim:
     type: trim
-    inputs: { strands: trace.strands }
+    inputs: { strands: trace.strands, pose: pose.pose }
   export:
     type: export
     inputs: { strands: trim.strands, pose: pose.pose, growth: asset:ict/growth_mesh.obj, head: asset:ict/head.obj }
