@@ -4,10 +4,12 @@
 #include "hairgraph/fs.h"
 #include "hairgraph/node.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <map>
 #include <sstream>
+#include <vector>
 
 namespace hairgraph {
 
@@ -46,6 +48,21 @@ void checkStrands(const Strands& s, const std::string& path) {
 }
 
 }  // namespace
+
+size_t firstDeepDip(const Eigen::Vector3f* p, size_t n, double depth) {
+  if (n < 3) return n;
+  // after[k]: the highest y from k on; before: the highest up to k.
+  std::vector<float> after(n);
+  after[n - 1] = p[n - 1].y();
+  for (size_t k = n - 1; k-- > 0;) after[k] = std::max(after[k + 1], p[k].y());
+  float before = p[0].y();
+  for (size_t k = 1; k + 1 < n; ++k) {
+    before = std::max(before, p[k].y());
+    const double y = p[k].y();
+    if (before - y > depth && after[k] - y > depth) return k;
+  }
+  return n;
+}
 
 Strands readStrands(const std::string& path) {
   const std::string data = readFile(path);

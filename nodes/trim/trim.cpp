@@ -2,7 +2,6 @@
 #include "trim.h"
 
 #include <algorithm>
-#include <vector>
 
 namespace hairgraph {
 
@@ -24,23 +23,12 @@ size_t uShapeKeep(const Eigen::Vector3f* p, size_t n, double mu) {
 }
 
 size_t deepUKeep(const Eigen::Vector3f* p, size_t n, double depth) {
-  if (n < 3 || !(depth > 0)) return n;
-  // after[k]: the highest y from k on; a vertex is a U's bottom when both the highest before it
-  // and the highest after it are more than depth above it.
-  std::vector<float> after(n);
-  after[n - 1] = p[n - 1].y();
-  for (size_t k = n - 1; k-- > 0;) after[k] = std::max(after[k + 1], p[k].y());
-  float before = p[0].y();
-  for (size_t k = 1; k + 1 < n; ++k) {
-    before = std::max(before, p[k].y());
-    if (before - p[k].y() > depth && after[k] - p[k].y() > depth) {
-      // The first such vertex can be on the dip's way down: keep on to its lowest point.
-      size_t j = k;
-      while (j + 1 < n && p[j + 1].y() <= p[j].y()) ++j;
-      return std::max<size_t>(j + 1, 2);
-    }
-  }
-  return n;
+  if (!(depth > 0)) return n;
+  size_t j = firstDeepDip(p, n, depth);
+  if (j >= n) return n;
+  // The first such vertex can be on the dip's way down: keep on to its lowest point.
+  while (j + 1 < n && p[j + 1].y() <= p[j].y()) ++j;
+  return std::max<size_t>(j + 1, 2);
 }
 
 Strands trimStrands(const Strands& in, double mu, TrimStats* stats, double deep_u) {

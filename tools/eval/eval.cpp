@@ -443,19 +443,7 @@ std::vector<double> strandExcursions(const Strands& s, const VolumeDistance& dis
 }
 
 bool isUShape(const Eigen::Vector3f* p, size_t n, double depth) {
-  if (n < 3) return false;
-  // A vertex k is the bottom of a U when some earlier vertex is more than depth above it and
-  // so is some later one (the water a strand would trap).
-  std::vector<float> after(n);
-  after[n - 1] = p[n - 1].y();
-  for (size_t k = n - 1; k-- > 0;) after[k] = std::max(after[k + 1], p[k].y());
-  float before = p[0].y();
-  for (size_t k = 1; k + 1 < n; ++k) {
-    before = std::max(before, p[k].y());
-    const double y = p[k].y();
-    if (before - y > depth && after[k] - y > depth) return true;
-  }
-  return false;
+  return firstDeepDip(p, n, depth) < n;
 }
 
 VolumeScore volumeScore(const std::vector<float>& hull, const VoxelMask& truth) {

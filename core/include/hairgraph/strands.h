@@ -37,6 +37,11 @@ struct Strands {
 std::vector<Eigen::Vector3f> resamplePolyline(const Eigen::Vector3f* pts, size_t n, int m,
                                               const Eigen::Vector3f& stub_dir, float stub_length);
 
+/// The first vertex of a polyline (Y up) lying more than `depth` below both an earlier and a
+/// later vertex: the bottom of a U that would hold water (hairgraph-eval's U-shape, trim's
+/// deep-U rule); n if there is none.
+size_t firstDeepDip(const Eigen::Vector3f* pts, size_t n, double depth);
+
 Strands readStrands(const std::string& path);
 void writeStrands(const std::string& path, const Strands& s);
 /// PLY polylines (vertices + edges), for viewers.
