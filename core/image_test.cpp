@@ -120,6 +120,11 @@ TEST(Image, BadFilesAreErrors) {
   EXPECT_THROW(readImage(d.file("missing.png")), Error);
   EXPECT_THROW(readImage(d.file("t.png")), Error);
   EXPECT_THROW(readImage(d.file("junk.png")), Error);
+  // The same through core's JPEG reader: a photo cut short is an error, not a grey half.
+  writeImage(d.file("a.jpg"), pattern(64, 64));
+  detail::truncateCopy(d.file("a.jpg"), d.file("t.jpg"), 200);
+  EXPECT_THROW(readImage(d.file("t.jpg")), Error);
+  EXPECT_THROW(readImageBgr(d.file("t.jpg")), Error);
   EXPECT_THROW(readMask(d.file("junk.png")), Error);
   EXPECT_THROW(imageSize(d.file("junk.png")), Error);
   EXPECT_THROW(writeImage(d.file("x.png"), cv::Mat()), Error);

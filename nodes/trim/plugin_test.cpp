@@ -9,6 +9,7 @@
 
 #include "hairgraph/node.h"
 #include "hairgraph/node_test_context.h"
+#include "hairgraph/pose.h"
 #include "hairgraph/strands.h"
 
 extern "C" const hairgraph::NodeDescriptor* hairgraph_node_descriptor();
@@ -44,4 +45,48 @@ TEST(TrimPlugin, TrimsUShapesThroughFiles) {
   ss << y.rdbuf();
   EXPECT_NE(ss.str().find("trimmed: 2"), std::string::npos) << ss.str();
   EXPECT_EQ(ctx.warnings().size(), 1u);
+}
+
+// u_depth is in template cm: the pose's scale (world units per cm) converts it. A dip of 5 world
+// units is 0.5 cm at scale 10, under the 2 cm default: kept; without a pose 5 units > 2: cut.
+// A pose file that is not one is an error naming it, and nothing is written.
+TEST(TrimPlugin, DeepUDepthFollowsThePoseScaleAndABadPoseIsAnError) {
+  const NodeDescriptor* d = hairgraph_node_descriptor();
+  const fs::path dir = fs::path(testing::TempDir()) / "trim_plugin_pose";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  Strands in;
+  std::vector<Eigen::Vector3f> dip;
+  for (int k = 0; k <= 100; ++k) dip.emplace_back(0.03f * k, 10.f - 0.15f * k, 0.f);  // down 15
+  for (int k = 1; k <= 40; ++k)  // back up 5 in small climbs with small falls (the count keeps it)
+    dip.emplace_back(3.f + 0.1f * k, -5.f + 0.125f * k + (k % 4 == 0 ? -0.2f : 0.f), 0.f);
+  in.add(dip);
+  writeStrands((dir / "in.hgs").string(), in);
+  Pose pose;
+  pose.scale = 10;
+  writePose((dir / "pose.yaml").string(), pose);
+  {
+    TestNodeContext ctx(d->spec(), dir / "with", "trim");
+    ctx.setInput("strands", (dir / "in.hgs").string());
+    ctx.setInput("pose", (dir / "pose.yaml").string());
+    d->run(ctx);
+    EXPECT_EQ(readStrands(ctx.output("strands")).size(0), dip.size());
+  }
+  {
+    TestNodeContext ctx(d->spec(), dir / "without", "trim");
+    ctx.setInput("strands", (dir / "in.hgs").string());
+    d->run(ctx);
+    EXPECT_EQ(readStrands(ctx.output("strands")).size(0), 101u);  // cut at the bottom
+  }
+  std::ofstream(dir / "bad.yaml") << "this: is not a pose\n";
+  TestNodeContext ctx(d->spec(), dir / "bad", "trim");
+  ctx.setInput("strands", (dir / "in.hgs").string());
+  ctx.setInput("pose", (dir / "bad.yaml").string());
+  try {
+    d->run(ctx);
+    ADD_FAILURE() << "a bad pose file was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.yaml"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(ctx.output("strands")));
 }
