@@ -174,7 +174,9 @@ def stageFigures(ev):
     o3 = ev.get("orient3d", {})
     return {
         "mask_iou": sum(ious) / len(ious) if ious else None,
-        "pose_deg": ev.get("pose", {}).get("rotation_deg"),
+        # Real models: against the template fitted to their own head (`pose_fit`), since
+        # their true pose is of another head's frame.
+        "pose_deg": ev.get("pose_fit", ev.get("pose", {})).get("rotation_deg"),
         "hull_iou": hull.get("volume", {}).get("iou"),
         "orient2d_deg": o2,
         "orient3d_deg": o3.get("orientation_outer", {}).get("median_deg"),
@@ -295,7 +297,7 @@ def main():
             "against the truth at distance / angle thresholds; margin = ours - baseline at 5 mm / 30°;",
             "mask IoU = mean over the views; orient2d = median over views of the per-view median",
             "error; orient3d = median error on the hull's outer voxels; pose rot = rotation error of the",
-            "estimated pose; time = cold run of the default graph (wall clock on a busy machine). Strands",
+            "estimated pose (real models: against the template fitted to their head); time = cold run of the default graph (wall clock on a busy machine). Strands",
             "are scored against a uniform subsample of the true strands (every k-th, `--truth-strands`).",
             "Ceiling = the truth in the guide format: for each growth-mesh vertex the true strand",
             "rooted nearest, pinned on it and resampled to %d vertices, scored the same way" % CEILING_VERTICES,

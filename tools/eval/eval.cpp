@@ -12,6 +12,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
 #include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
@@ -508,12 +509,9 @@ Eigen::Vector3d closestOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3
 
 }  // namespace
 
-DistanceStats rootDistance(const Strands& s, const TriMesh& mesh) {
-  struct Tri {
-    Eigen::Vector3d a, b, c;
-  };
-  std::vector<Tri> tris;
-  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
+MeshDistance::MeshDistance(const TriMesh& mesh) {
+  lo_ = Eigen::Vector3d::Constant(1e300);
+  Eigen::Vector3d hi = -lo_;
   double edge = 0;
   for (auto f : mesh.faces()) {
     Eigen::Vector3d v[3];
@@ -524,65 +522,186 @@ DistanceStats rootDistance(const Strands& s, const TriMesh& mesh) {
       v[k++] = Eigen::Vector3d(p[0], p[1], p[2]);
     }
     if (k < 3) continue;
-    tris.push_back({v[0], v[1], v[2]});
+    tris_.push_back({v[0], v[1], v[2]});
     for (const auto& x : v) {
-      lo = lo.cwiseMin(x);
+      lo_ = lo_.cwiseMin(x);
       hi = hi.cwiseMax(x);
     }
     edge += (v[1] - v[0]).norm();
   }
-  if (tris.empty() || s.count() == 0) return stats({});
-  // Uniform grid over the triangles' boxes: rings of cells around a root are searched
+  if (tris_.empty()) return;
+  // Uniform grid over the triangles' boxes: rings of cells around a query are searched
   // outward until the best distance is below the distance to the next ring.
-  const double cell = std::max(2 * edge / double(tris.size()), 1e-3 * (hi - lo).norm() + 1e-9);
-  const Eigen::Vector3i dims = (((hi - lo) / cell).array().floor().cast<int>() + 1).matrix();
-  auto cellOf = [&](const Eigen::Vector3d& p) {
-    Eigen::Vector3i c = ((p - lo) / cell).array().floor().cast<int>().matrix();
-    return c;
-  };
-  std::unordered_map<int64_t, std::vector<uint32_t>> grid;
-  auto key = [&](int x, int y, int z) { return (int64_t(z) * dims.y() + y) * dims.x() + x; };
-  for (size_t t = 0; t < tris.size(); ++t) {
-    const Eigen::Vector3d a = tris[t].a.cwiseMin(tris[t].b).cwiseMin(tris[t].c);
-    const Eigen::Vector3d b = tris[t].a.cwiseMax(tris[t].b).cwiseMax(tris[t].c);
-    const Eigen::Vector3i c0 = cellOf(a).cwiseMax(0).cwiseMin(dims - Eigen::Vector3i::Ones());
-    const Eigen::Vector3i c1 = cellOf(b).cwiseMax(0).cwiseMin(dims - Eigen::Vector3i::Ones());
+  cell_ = std::max(2 * edge / double(tris_.size()), 1e-3 * (hi - lo_).norm() + 1e-9);
+  dims_ = (((hi - lo_) / cell_).array().floor().cast<int>() + 1).matrix();
+  for (size_t t = 0; t < tris_.size(); ++t) {
+    const Eigen::Vector3d a = tris_[t].a.cwiseMin(tris_[t].b).cwiseMin(tris_[t].c);
+    const Eigen::Vector3d b = tris_[t].a.cwiseMax(tris_[t].b).cwiseMax(tris_[t].c);
+    const Eigen::Vector3i c0 = cellOf(a).cwiseMax(0).cwiseMin(dims_ - Eigen::Vector3i::Ones());
+    const Eigen::Vector3i c1 = cellOf(b).cwiseMax(0).cwiseMin(dims_ - Eigen::Vector3i::Ones());
     for (int z = c0.z(); z <= c1.z(); ++z)
       for (int y = c0.y(); y <= c1.y(); ++y)
-        for (int x = c0.x(); x <= c1.x(); ++x) grid[key(x, y, z)].push_back(uint32_t(t));
+        for (int x = c0.x(); x <= c1.x(); ++x) grid_[key(x, y, z)].push_back(uint32_t(t));
   }
-  const int max_ring = dims.maxCoeff() + 1;
+}
+
+Eigen::Vector3i MeshDistance::cellOf(const Eigen::Vector3d& p) const {
+  return ((p - lo_) / cell_).array().floor().cast<int>().matrix();
+}
+
+int64_t MeshDistance::key(int x, int y, int z) const {
+  return (int64_t(z) * dims_.y() + y) * dims_.x() + x;
+}
+
+Eigen::Vector3d MeshDistance::closest(const Eigen::Vector3d& p) const {
+  if (tris_.empty()) throw Error("mesh distance: the mesh has no triangle");
+  Eigen::Vector3d q, n;
+  closest(p, 1e300, q, n);
+  return q;
+}
+
+bool MeshDistance::closest(const Eigen::Vector3d& p, double max_dist, Eigen::Vector3d& best_q,
+                           Eigen::Vector3d& normal) const {
+  if (tris_.empty()) return false;
+  const Eigen::Vector3i c = cellOf(p);
+  int max_ring = dims_.maxCoeff() + 1;
+  if (max_dist < 1e300) max_ring = std::min(max_ring, int(std::ceil(max_dist / cell_)) + 1);
+  double best = 1e300;
+  size_t best_t = 0;
+  best_q = p;
+  // Distance from p to the outside of the grid box, to start the rings where cells are.
+  for (int r = 0; r <= max_ring + std::max(0, (c - dims_).maxCoeff()) + std::max(0, -c.minCoeff());
+       ++r) {
+    for (int z = c.z() - r; z <= c.z() + r; ++z)
+      for (int y = c.y() - r; y <= c.y() + r; ++y)
+        for (int x = c.x() - r; x <= c.x() + r; ++x) {
+          if (std::max({std::abs(x - c.x()), std::abs(y - c.y()), std::abs(z - c.z())}) != r)
+            continue;
+          if (x < 0 || y < 0 || z < 0 || x >= dims_.x() || y >= dims_.y() || z >= dims_.z())
+            continue;
+          auto it = grid_.find(key(x, y, z));
+          if (it == grid_.end()) continue;
+          for (uint32_t t : it->second) {
+            const Eigen::Vector3d q = closestOnTriangle(p, tris_[t].a, tris_[t].b, tris_[t].c);
+            const double d = (p - q).norm();
+            if (d < best) {
+              best = d;
+              best_q = q;
+              best_t = t;
+            }
+          }
+        }
+    // Cells beyond ring r are at least r*cell away (p lies inside its own cell).
+    if (best <= r * cell_) break;
+  }
+  if (!(best <= max_dist)) return false;
+  const Tri& t = tris_[best_t];
+  normal = (t.b - t.a).cross(t.c - t.a);
+  const double len = normal.norm();
+  normal = len > 0 ? Eigen::Vector3d(normal / len) : Eigen::Vector3d(p - best_q).normalized();
+  return true;
+}
+
+DistanceStats rootDistance(const Strands& s, const TriMesh& mesh) {
+  const MeshDistance md(mesh);
+  if (md.empty() || s.count() == 0) return stats({});
   std::vector<double> d(s.count(), -1.0);
   tbb::parallel_for(size_t(0), s.count(), [&](size_t i) {
     if (s.size(i) == 0) return;
     const Eigen::Vector3d p = s.strand(i)[0].cast<double>();
-    const Eigen::Vector3i c = cellOf(p);
-    // Distance from p to the outside of the grid box, to start the rings where cells are.
-    double best = 1e300;
-    for (int r = 0; r <= max_ring + std::max(0, (c - dims).maxCoeff()) + std::max(0, -c.minCoeff());
-         ++r) {
-      for (int z = c.z() - r; z <= c.z() + r; ++z)
-        for (int y = c.y() - r; y <= c.y() + r; ++y)
-          for (int x = c.x() - r; x <= c.x() + r; ++x) {
-            if (std::max({std::abs(x - c.x()), std::abs(y - c.y()), std::abs(z - c.z())}) != r)
-              continue;
-            if (x < 0 || y < 0 || z < 0 || x >= dims.x() || y >= dims.y() || z >= dims.z())
-              continue;
-            auto it = grid.find(key(x, y, z));
-            if (it == grid.end()) continue;
-            for (uint32_t t : it->second)
-              best = std::min(best,
-                              (p - closestOnTriangle(p, tris[t].a, tris[t].b, tris[t].c)).norm());
-          }
-      // Cells beyond ring r are at least r*cell away (p lies inside its own cell).
-      if (best <= r * cell) break;
-    }
-    d[i] = best;
+    d[i] = (p - md.closest(p)).norm();
   });
   std::vector<double> v;
   for (double x : d)
     if (x >= 0) v.push_back(x);
   return stats(v);
+}
+
+Pose compose(const Pose& a, const Pose& b) {
+  Pose c;
+  c.scale = a.scale * b.scale;
+  c.rotation = a.rotation * b.rotation;
+  c.translation = a.scale * (a.rotation * b.translation) + a.translation;
+  return c;
+}
+
+Pose inverse(const Pose& p) {
+  Pose q;
+  q.scale = 1.0 / p.scale;
+  q.rotation = p.rotation.transpose();
+  q.translation = -(q.rotation * p.translation) / p.scale;
+  return q;
+}
+
+HeadFit fitTemplateHead(const TriMesh& template_head, const TriMesh& true_head,
+                        const Pose& true_pose, const Pose& start, double keep, int max_rounds) {
+  if (!(keep > 0 && keep <= 1)) throw Error("head fit: keep must be in (0, 1]");
+  const MeshDistance md(true_head);
+  if (md.empty()) throw Error("head fit: the true head has no triangle");
+  // Every k-th vertex, at most about 6000: the fit needs the shape, not every vertex.
+  const size_t k = std::max<size_t>(1, (template_head.n_vertices() + 5999) / 6000);
+  std::vector<Eigen::Vector3d> x;
+  for (auto v : template_head.vertices()) {
+    if (size_t(v.idx()) % k) continue;
+    const auto& q = template_head.point(v);
+    x.emplace_back(q[0], q[1], q[2]);
+  }
+  if (x.size() < 4) throw Error("head fit: the template head has fewer than 4 vertices");
+  // m maps the template frame into the truth frame (cm on both sides).
+  Pose m = compose(inverse(true_pose), start);
+  constexpr double kReach = 5.0;  // cm: farther template vertices have no partner
+  HeadFit fit;
+  std::vector<Eigen::Vector3d> y(x.size()), q(x.size()), nq(x.size());
+  std::vector<double> d(x.size());
+  std::vector<size_t> order;
+  auto pair = [&]() {
+    tbb::parallel_for(size_t(0), x.size(), [&](size_t i) {
+      y[i] = m.apply(x[i]);
+      d[i] = md.closest(y[i], kReach, q[i], nq[i]) ? (y[i] - q[i]).norm() : 1e300;
+    });
+    order.clear();
+    for (size_t i = 0; i < x.size(); ++i)
+      if (d[i] < 1e300) order.push_back(i);
+    const size_t n = std::min(order.size(), size_t(keep * double(x.size())));
+    if (n < 7) throw Error("head fit: fewer than 7 template vertices near the true head");
+    std::nth_element(order.begin(), order.begin() + long(n - 1), order.end(),
+                     [&](size_t a, size_t b) { return d[a] < d[b]; });
+    order.resize(n);
+    std::vector<double> kept;
+    for (size_t i : order) kept.push_back(d[i]);
+    return stats(kept);
+  };
+  fit.before = fit.after = pair();
+  while (fit.rounds < max_rounds) {
+    // Point to plane: y' = c + (1 + sigma) (I + [w]x) (y - c) + tau, linearised in
+    // (w, sigma, tau) about the kept vertices' centroid c.
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    for (size_t i : order) c += y[i];
+    c /= double(order.size());
+    Eigen::Matrix<double, 7, 7> A = Eigen::Matrix<double, 7, 7>::Zero();
+    Eigen::Matrix<double, 7, 1> b = Eigen::Matrix<double, 7, 1>::Zero();
+    for (size_t i : order) {
+      const Eigen::Vector3d r = y[i] - c, n = nq[i];
+      Eigen::Matrix<double, 7, 1> J;
+      J << r.cross(n), n.dot(r), n;
+      A += J * J.transpose();
+      b -= J * n.dot(y[i] - q[i]);
+    }
+    const Eigen::Matrix<double, 7, 1> u = A.ldlt().solve(b);
+    const Eigen::Vector3d w = u.head<3>();
+    Pose step;
+    step.scale = 1 + u(3);
+    step.rotation = w.norm() > 0 ? Eigen::AngleAxisd(w.norm(), w / w.norm()).toRotationMatrix()
+                                 : Eigen::Matrix3d::Identity();
+    step.translation = c + u.tail<3>() - step.scale * (step.rotation * c);
+    m = compose(step, m);
+    ++fit.rounds;
+    fit.after = pair();
+    if (u.norm() < 1e-9) break;
+  }
+  fit.vertices = order.size();
+  fit.pose = compose(true_pose, m);
+  return fit;
 }
 
 CeilingGuides ceilingGuides(const Strands& truth, const std::vector<Eigen::Vector3f>& vertices,
@@ -824,6 +943,25 @@ Report evaluate(const Options& opt) {
     rep.notes.push_back("no truth pose.yaml: grid metrics skipped");
   if (true_pose && exists(R + "/pose.yaml"))
     rep.pose = poseError(*true_pose, readPose(R + "/pose.yaml"));
+  // A real model's true pose is its own head's, whose origin and shape are not the
+  // template's: the run's pose is compared with the template fitted onto that head instead.
+  if (opt.truth_frame && true_pose && exists(R + "/pose.yaml") && exists(T + "/head.obj")) {
+    const std::string th = opt.template_head.empty()
+                               ? std::string(HAIRGRAPH_SOURCE_DIR) + "/assets/ict/head.obj"
+                               : opt.template_head;
+    if (!exists(th)) throw Error("eval: no template head " + th);
+    const Pose ours = readPose(R + "/pose.yaml");
+    Report::PoseFit pf;
+    pf.fit = fitTemplateHead(readMesh(th), readMesh(T + "/head.obj"), *true_pose, ours);
+    pf.error = poseError(pf.fit.pose, ours);
+    rep.pose_fit = pf;
+    if (!opt.fit_pose_out.empty()) writePose(opt.fit_pose_out, pf.fit.pose);
+    say("head fit");
+  } else if (!opt.fit_pose_out.empty()) {
+    throw Error(
+        "eval: fitting the template head needs --truth-frame, truth/head.obj, "
+        "truth/pose.yaml and the result's pose.yaml");
+  }
 
   std::optional<Strands> truth;
   if (exists(T + "/strands.data"))
@@ -1060,6 +1198,15 @@ std::string toJson(const Report& r) {
     o << ",\n  \"pose\": {\"rotation_deg\": " << num(r.pose->rotation_deg)
       << ", \"translation_cm\": " << num(r.pose->translation_cm)
       << ", \"scale_percent\": " << num(r.pose->scale_percent) << "}";
+  if (r.pose_fit) {
+    const auto& f = *r.pose_fit;
+    o << ",\n  \"pose_fit\": {\"rotation_deg\": " << num(f.error.rotation_deg)
+      << ", \"translation_cm\": " << num(f.error.translation_cm)
+      << ", \"scale_percent\": " << num(f.error.scale_percent)
+      << ", \"head_distance_cm\": " << json(f.fit.before)
+      << ", \"fitted_head_distance_cm\": " << json(f.fit.after)
+      << ", \"vertices\": " << f.fit.vertices << ", \"rounds\": " << f.fit.rounds << "}";
+  }
   if (r.hull) o << ",\n  \"hull\": " << json(*r.hull);
   if (r.orient3d) o << ",\n  \"orient3d\": " << json(*r.orient3d);
   if (r.diffuse) o << ",\n  \"diffuse\": " << json(*r.diffuse);
@@ -1118,6 +1265,17 @@ std::string toTable(const Report& r) {
   if (r.pose) {
     std::snprintf(b, sizeof b, "pose: rotation %.2f deg, translation %.3f cm, scale %+.2f %%\n",
                   r.pose->rotation_deg, r.pose->translation_cm, r.pose->scale_percent);
+    o << b;
+  }
+  if (r.pose_fit) {
+    const auto& f = *r.pose_fit;
+    std::snprintf(b, sizeof b,
+                  "pose vs the template fitted to the true head: rotation %.2f deg, translation "
+                  "%.3f cm, scale %+.2f %%\n  (the line above compares frames of two heads; fit: "
+                  "%zu template vertices %.3f cm median from the true head at our pose, %.3f cm "
+                  "fitted, %d rounds)\n",
+                  f.error.rotation_deg, f.error.translation_cm, f.error.scale_percent,
+                  f.fit.vertices, f.fit.before.median, f.fit.after.median, f.fit.rounds);
     o << b;
   }
   auto grid = [&](const char* name, const std::optional<GridReport>& g) {

@@ -13,9 +13,11 @@
 #include "hairgraph/strands.h"
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 namespace hairgraph::eval {
@@ -126,6 +128,56 @@ DistanceStats stats(std::vector<double> v);
 /// Distance from each strand's root to the nearest point of the mesh's triangles.
 DistanceStats rootDistance(const Strands& s, const TriMesh& mesh);
 
+/// Closest points on a triangle mesh: uniform grid over the triangles' boxes, rings of cells
+/// searched outward from the query until no nearer triangle can remain (exact).
+class MeshDistance {
+ public:
+  explicit MeshDistance(const TriMesh& mesh);
+  bool empty() const { return tris_.empty(); }
+  /// The nearest point of any triangle to p; an Error when the mesh has none.
+  Eigen::Vector3d closest(const Eigen::Vector3d& p) const;
+  /// The same within `max_dist` only (false when no triangle is that near), with the unit
+  /// normal of the triangle it lies on.
+  bool closest(const Eigen::Vector3d& p, double max_dist, Eigen::Vector3d& q,
+               Eigen::Vector3d& normal) const;
+
+ private:
+  struct Tri {
+    Eigen::Vector3d a, b, c;
+  };
+  Eigen::Vector3i cellOf(const Eigen::Vector3d& p) const;
+  int64_t key(int x, int y, int z) const;
+  std::vector<Tri> tris_;
+  Eigen::Vector3d lo_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3i dims_ = Eigen::Vector3i::Zero();
+  double cell_ = 1;
+  std::unordered_map<int64_t, std::vector<uint32_t>> grid_;
+};
+
+/// a after b: p -> a.apply(b.apply(p)).
+Pose compose(const Pose& a, const Pose& b);
+/// The similarity that undoes p: inverse(p).apply(p.apply(x)) = x.
+Pose inverse(const Pose& p);
+
+/// The template head fitted to another head (real models grow on their own head, whose frame
+/// and shape are not the template's, so the true pose of the capture is not a pose of the
+/// template): trimmed similarity ICP of the template head's vertices onto the true head's
+/// triangles, in the truth frame, from `start` (a template -> world pose, e.g. the run's).
+/// Each round pairs every template vertex with its nearest point on the true head (within
+/// 5 cm), keeps the `keep` nearest pairs (the template's neck and shoulders, eyes and mouth
+/// have no partner on the other head) and takes a point-to-plane step in scale, rotation and
+/// translation (linearised, exact similarity applied). `pose` is the fitted template -> world
+/// pose: the true pose of the template.
+struct HeadFit {
+  Pose pose;
+  DistanceStats before, after;  ///< cm, kept template vertices to the true head, start / fit
+  size_t vertices = 0;          ///< template vertices kept in the last round
+  int rounds = 0;
+};
+HeadFit fitTemplateHead(const TriMesh& template_head, const TriMesh& true_head,
+                        const Pose& true_pose, const Pose& start, double keep = 0.7,
+                        int max_rounds = 60);
+
 /// The truth in the guide format ("ceiling" guides): for every growth-mesh vertex (`vertices`,
 /// in the frame the truth is scored in), the true strand whose root is nearest, its root pinned
 /// on the vertex and resampled to m points (m - 1 equal edges) as the export node does. What
@@ -223,6 +275,13 @@ struct Report {
   std::string truth_dir, result_dir;
   std::vector<ViewReport> views;
   std::optional<PoseError> pose;
+  /// Options::truth_frame with the true head: the run's pose against the template fitted to
+  /// the true head (fitTemplateHead from the run's pose), and that fit.
+  struct PoseFit {
+    PoseError error;
+    HeadFit fit;
+  };
+  std::optional<PoseFit> pose_fit;
   std::optional<GridReport> hull, orient3d, diffuse;
   std::optional<StrandReport> strands;
   std::vector<std::string> notes;  ///< what was missing or skipped
@@ -236,6 +295,11 @@ struct Options {
   /// the template (real models), whose frame is not the template's; the default compares
   /// in the template frame, where the exported hair lives.
   bool truth_frame = false;
+  /// With truth_frame: the template head fitted to truth/head.obj (empty: the ICT asset).
+  std::string template_head;
+  /// Non-empty: write the fitted template pose there (a pose.yaml the pose node's `manual`
+  /// input takes: the true pose of the template, to rerun a capture with it).
+  std::string fit_pose_out;
   std::vector<Threshold> thresholds = defaultThresholds();
   double spacing_cm = 0.1;
   double volume_voxel_cm = 0.5;

@@ -5,11 +5,13 @@
 #include "hairgraph/image.h"
 #include "hairgraph/landmarks.h"
 #include "hairgraph/node.h"
+#include "hairgraph/paths.h"
 
 #include <gtest/gtest.h>
 
 #include <OpenMesh/Core/IO/MeshIO.hh>
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <filesystem>
 #include <random>
@@ -547,4 +549,65 @@ TEST(Eval, CeilingOfTightCurlsNeedsMoreVertices) {
   // Both pick the true strands themselves.
   EXPECT_EQ(r8.strands->ceiling->distinct, 16u);
   EXPECT_LT(r8.strands->ceiling->root_offset.max, 1e-6);
+}
+
+namespace {
+Pose makePose(double scale, const Eigen::Vector3d& axis, double deg, const Eigen::Vector3d& t) {
+  Pose p;
+  p.scale = scale;
+  p.rotation = Eigen::AngleAxisd(deg * M_PI / 180, axis.normalized()).toRotationMatrix();
+  p.translation = t;
+  return p;
+}
+}  // namespace
+
+TEST(Eval, HeadFitRecoversTheTemplatesPoseOnAHeadInAnotherFrame) {
+  // A real model's head is not in the template's frame: here the "true head" is the ICT
+  // head moved into a frame F (origin 7 cm off, turned 10 deg) with its neck and shoulders
+  // cut off, and the capture's true pose T maps that frame to the world. The template's
+  // true pose is T F; the run's pose is that perturbed by 2 deg, 0.5 cm and 1 %.
+  const TriMesh tmpl = readMesh(std::string(HAIRGRAPH_SOURCE_DIR) + "/assets/ict/head.obj");
+  const Pose F = makePose(1.0, {0.2, 1, 0.1}, 10, {1.0, -2.0, 7.0});
+  const Pose T = makePose(17.0, {1, 0, 0}, 3, {5.0, -10.0, 80.0});
+  const Pose truth_of_template = compose(T, F);
+  TriMesh head;
+  std::vector<TriMesh::VertexHandle> map(tmpl.n_vertices());
+  for (auto v : tmpl.vertices()) {
+    const auto& q = tmpl.point(v);
+    const Eigen::Vector3d p = F.apply(Eigen::Vector3d(q[0], q[1], q[2]));
+    map[size_t(v.idx())] = head.add_vertex(TriMesh::Point(p.x(), p.y(), p.z()));
+  }
+  for (auto f : tmpl.faces()) {
+    std::vector<TriMesh::VertexHandle> fv;
+    bool neck = false;
+    for (auto v : tmpl.fv_range(f)) {
+      fv.push_back(map[size_t(v.idx())]);
+      neck = neck || tmpl.point(v)[1] < -8;
+    }
+    if (!neck && fv.size() == 3) head.add_face(fv);
+  }
+  const Pose err = makePose(1.01, {0, 1, 0.3}, 2, {0, 0, 0});
+  Pose ours = compose(truth_of_template, err);
+  ours.translation += Eigen::Vector3d(0.3, -0.2, 0.35) * T.scale;  // ~0.5 cm
+  const PoseError naive = poseError(T, ours);
+  EXPECT_GT(naive.translation_cm, 5);  // what the eval reported before: the two frames
+  const HeadFit fit = fitTemplateHead(tmpl, head, T, ours);
+  const PoseError e = poseError(truth_of_template, fit.pose);
+  EXPECT_LT(e.rotation_deg, 0.05);
+  EXPECT_LT(e.translation_cm, 0.02);
+  EXPECT_LT(std::abs(e.scale_percent), 0.05);
+  EXPECT_LT(fit.after.median, 1e-3);
+  EXPECT_GT(fit.before.median, 0.1);
+  // The run's error against the fit is the perturbation.
+  const PoseError mine = poseError(fit.pose, ours);
+  EXPECT_NEAR(mine.rotation_deg, 2.0, 0.05);
+  EXPECT_NEAR(mine.scale_percent, 1.0, 0.05);
+}
+
+TEST(Eval, ComposeAndInverseAreSimilarities) {
+  const Pose a = makePose(2.0, {1, 2, 3}, 30, {1, 2, 3});
+  const Pose b = makePose(0.5, {-1, 0, 2}, 70, {-4, 0, 1});
+  const Eigen::Vector3d p(0.3, -1.2, 2.5);
+  EXPECT_LT((compose(a, b).apply(p) - a.apply(b.apply(p))).norm(), 1e-12);
+  EXPECT_LT((inverse(a).apply(a.apply(p)) - p).norm(), 1e-12);
 }

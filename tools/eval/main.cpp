@@ -12,18 +12,23 @@
 
 namespace {
 void usage() {
-  std::fprintf(stderr,
-               "usage: hairgraph-eval --truth DIR --result DIR [--json FILE] [--growth FILE.obj]\n"
-               "                      [--excursion CM] [--u-depth CM] [--truth-frame] [-v]\n"
-               "                      [--ceiling [M]]\n"
-               "  DIR of --truth: a capture's truth/ folder (or the capture, holding truth/)\n"
-               "  DIR of --result: a run's --out folder (or its stages/ folder)\n"
-               "  --excursion: guides leaving the true hair volume by more are counted (2 cm)\n"
-               "  --u-depth: fall and rise of a U-shaped guide (2 cm)\n"
-               "  --truth-frame: compare strands in the truth's frame, through both poses (hair\n"
-               "                 grown on a head other than the template: real models)\n"
-               "  --ceiling [M]: also score the ceiling guides, for each growth-mesh vertex the\n"
-               "                 true strand rooted nearest, resampled to M vertices (8)\n");
+  std::fprintf(
+      stderr,
+      "usage: hairgraph-eval --truth DIR --result DIR [--json FILE] [--growth FILE.obj]\n"
+      "                      [--excursion CM] [--u-depth CM] [--truth-frame] [-v]\n"
+      "                      [--ceiling [M]] [--template-head FILE.obj] [--fit-pose FILE]\n"
+      "  DIR of --truth: a capture's truth/ folder (or the capture, holding truth/)\n"
+      "  DIR of --result: a run's --out folder (or its stages/ folder)\n"
+      "  --excursion: guides leaving the true hair volume by more are counted (2 cm)\n"
+      "  --u-depth: fall and rise of a U-shaped guide (2 cm)\n"
+      "  --truth-frame: compare strands in the truth's frame, through both poses (hair\n"
+      "                 grown on a head other than the template: real models); the\n"
+      "                 pose is then also compared with the template head fitted\n"
+      "                 onto truth/head.obj (--template-head: the ICT head)\n"
+      "  --fit-pose FILE: write that fitted pose (the template's true pose) as a\n"
+      "                 pose.yaml for the pose node's manual input\n"
+      "  --ceiling [M]: also score the ceiling guides, for each growth-mesh vertex the\n"
+      "                 true strand rooted nearest, resampled to M vertices (8)\n");
 }
 }  // namespace
 
@@ -61,6 +66,10 @@ int main(int argc, char** argv) {
       opt.growth_mesh = value();
     else if (a == "--truth-frame")
       opt.truth_frame = true;
+    else if (a == "--template-head")
+      opt.template_head = value();
+    else if (a == "--fit-pose")
+      opt.fit_pose_out = value();
     else if (a == "--ceiling") {
       opt.ceiling_vertices = 8;
       // The count is optional: taken when the next argument is a whole number.
