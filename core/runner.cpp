@@ -312,6 +312,7 @@ std::string reportJson(const RunResult& r) {
                         {"type", i.type},
                         {"status", i.status},
                         {"seconds", i.seconds},
+                        {"start_seconds", i.start_seconds},
                         {"key", i.key}};
     n["view"] = i.view.empty() ? nlohmann::json(nullptr) : nlohmann::json(i.view);
     j["nodes"].push_back(n);
@@ -413,6 +414,7 @@ RunResult runGraph(const RunOptions& o, std::ostream& log) {
     const Instance& inst = plan.instances[i];
     InstanceResult& res = result.instances[i];
     auto t = Clock::now();
+    res.start_seconds = std::chrono::duration<double>(t - t0).count();
     std::string tmp;
     try {
       auto ing = ingredientsOf(plan, i, *cache, done);

@@ -70,10 +70,16 @@ nodes:
       strands: comb.strands
       pose: pose.pose
       growth: asset:ict/growth_mesh.obj
+  # The .apx's growth mesh and the head as .fbx: no strands in, so it stays cached when
+  # strokes change.
+  fbx:
+    type: fbx
+    inputs:
+      growth: asset:ict/growth_mesh.obj
       head: asset:ict/head.obj
 outputs:
   hair.apx: export.apx
-  growth_mesh.fbx: export.fbx
+  growth_mesh.fbx: fbx.fbx
   hair.tfx: export.tfx
   hair.usda: export.usda
   strands.ply: export.ply

@@ -1,5 +1,5 @@
-// export node: template-frame guide strands for HairWorks (.apx + .fbx), TressFX (.tfx),
-// USD (.usda), PLY/OBJ polylines and hairgraph-eval (.hgs).
+// export node: template-frame guide strands for HairWorks (.apx; its .fbx is the fbx node's),
+// TressFX (.tfx), USD (.usda), PLY/OBJ polylines and hairgraph-eval (.hgs).
 #include "export.h"
 
 #include <hairgraph/mesh.h>
@@ -7,8 +7,6 @@
 #include <hairgraph/pose.h>
 #include <hairgraph/spec.h>
 #include <hairgraph/strands.h>
-
-#include <tbb/parallel_invoke.h>
 
 #include <filesystem>
 
@@ -21,8 +19,9 @@ const NodeSpec& exportSpec() {
     s.doc =
         "Moves the traced strands (world frame) into the template head's frame with the inverse "
         "pose, pins each root on its growth-mesh vertex, resamples every strand to `vertices` "
-        "points (equal arc length) and writes HairWorks .apx (+ .fbx growth mesh and head), "
-        "TressFX .tfx, USD .usda BasisCurves, PLY/OBJ polylines and the .hgs guides.";
+        "points (equal arc length) and writes HairWorks .apx, TressFX .tfx, USD .usda "
+        "BasisCurves, PLY/OBJ polylines and the .hgs guides. The .apx's growth mesh (and head) "
+        "as .fbx is the fbx node's.";
     s.inputs = {
         {"strands", port::kStrands,
          "strands in the world frame, one per growth-mesh vertex, in vertex order", false, false,
@@ -31,14 +30,10 @@ const NodeSpec& exportSpec() {
          ""},
         {"growth", port::kMesh, "the template growth mesh (template frame, cm, with UVs)", false,
          false, ""},
-        {"head", port::kMesh, "template head mesh, written into the .fbx beside the growth mesh",
-         true, false, ""},
     };
     s.outputs = {
         {"apx", port::kFile, "NVIDIA HairWorks asset (FurViewer, HairWorks runtimes)", false, false,
          ".apx"},
-        {"fbx", port::kFile, "binary FBX 7.4: growth mesh (+ head), cm, Y up", false, false,
-         ".fbx"},
         {"tfx", port::kFile, "AMD TressFX 4 guide strands", false, false, ".tfx"},
         {"usda", port::kFile, "USD BasisCurves (linear, widths), cm, Y up", false, false, ".usda"},
         {"ply", port::kFile, "PLY polylines (vertices + edges)", false, false, ".ply"},
@@ -62,7 +57,6 @@ const NodeSpec& exportSpec() {
         paramSpec("root_stiffness", ParamType::Float, "0.5", 0, 1,
                   "HairWorks extra stiffness at the root"),
         paramSpec("damping", ParamType::Float, "0", 0, 1, "HairWorks simulation damping"),
-        boolParam("include_head", "true", "write the head mesh (when connected) into the .fbx"),
     };
     return s;
   }();
@@ -74,9 +68,7 @@ void runExport(NodeContext& ctx) {
   ctx.progress(0.0, "reading");
   const Strands strands = readStrands(ctx.input("strands"));
   const Pose pose = readPose(ctx.input("pose"));
-  TriMesh growth;
-  const bool has_head = ctx.hasInput("head");
-  growth = readMesh(ctx.input("growth"));  // small; the head (27 k vertices) is read below
+  const TriMesh growth = readMesh(ctx.input("growth"));
 
   ExportOptions opt;
   opt.vertices = int(p.getInt("vertices"));
@@ -88,11 +80,9 @@ void runExport(NodeContext& ctx) {
   opt.material.stiffness = float(p.getFloat("stiffness"));
   opt.material.root_stiffness = float(p.getFloat("root_stiffness"));
   opt.material.damping = float(p.getFloat("damping"));
-  opt.include_head = p.getBool("include_head");
 
   ExportPaths paths;
   paths.apx = ctx.output("apx");
-  paths.fbx = ctx.output("fbx");
   paths.tfx = ctx.output("tfx");
   paths.usda = ctx.output("usda");
   paths.ply = ctx.output("ply");
@@ -102,18 +92,7 @@ void runExport(NodeContext& ctx) {
   paths.picture = (std::filesystem::path(ctx.pictureDir()) / "guides.png").string();
 
   ctx.progress(0.2, "writing");
-  // Only the .fbx needs the head, whose OBJ takes most of the node's time to parse: it is
-  // read and written on one core while the guides and the other files are made on the other.
-  const std::string fbx_path = paths.fbx;
-  paths.fbx.clear();
-  ExportReport r;
-  tbb::parallel_invoke(
-      [&] {
-        TriMesh head;
-        if (has_head) head = readMesh(ctx.input("head"));
-        writeExportFbx(fbx_path, growth, has_head ? &head : nullptr, opt);
-      },
-      [&] { r = exportHair(strands, pose, growth, nullptr, opt, paths); });
+  const ExportReport r = exportHair(strands, pose, growth, nullptr, opt, paths);
   for (const auto& w : r.warnings) ctx.warn(w);
   if (r.guides.max_root_offset > 1.0)
     ctx.warn("a strand's root was " + std::to_string(r.guides.max_root_offset) +
@@ -122,7 +101,7 @@ void runExport(NodeContext& ctx) {
                         std::to_string(opt.vertices) + " vertices");
 }
 
-const NodeDescriptor kDescriptor{kAbiVersion, "export", 1, &exportSpec, &runExport};
+const NodeDescriptor kDescriptor{kAbiVersion, "export", 2, &exportSpec, &runExport};
 
 }  // namespace
 }  // namespace hairgraph

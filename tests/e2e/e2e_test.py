@@ -130,6 +130,9 @@ try:
                "diffuse", "trace", "trim", "export"}
     check(all(i in allowed or i.startswith("overlay[") for i in ran),
           "only 045's chain, the gathering nodes and the overlays reran")
+    # The .fbx (growth mesh + head) takes no strands: it stays cached.
+    check("fbx" not in ran and any(n["id"] == "fbx" for n in rep["nodes"]),
+          "the fbx node stayed cached")
 
     # 5. --eval on the capture with its truth: nothing reruns (truth/ is not an input), and
     # OUT/eval.json holds the same figures as hairgraph-eval on the same products.

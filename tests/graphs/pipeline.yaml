@@ -40,12 +40,15 @@ nodes:
     inputs: { strands: trace.strands, pose: pose.pose }
   export:
     type: export
-    inputs: { strands: trim.strands, pose: pose.pose, growth: asset:ict/growth_mesh.obj, head: asset:ict/head.obj }
+    inputs: { strands: trim.strands, pose: pose.pose, growth: asset:ict/growth_mesh.obj }
+  fbx:
+    type: fbx
+    inputs: { growth: asset:ict/growth_mesh.obj, head: asset:ict/head.obj }
 outputs:
   hair.apx: export.apx
   hair.tfx: export.tfx
   hair.usda: export.usda
-  growth_mesh.fbx: export.fbx
+  growth_mesh.fbx: fbx.fbx
   strands.ply: export.ply
   stages/masks/{view}.png: segment.mask
   stages/orient/{view}.exr: orient2d.orient

@@ -42,6 +42,8 @@ struct InstanceResult {
   std::string key;
   std::string error;
   std::vector<std::string> warnings;
+  /// Seconds from the run's start to this instance's start (where a serial chain waits).
+  double start_seconds = 0.0;
 };
 
 struct RunResult {

@@ -1,6 +1,6 @@
-// The export plugin end to end, with a minimal NodeContext: files in (strands .hgs, pose
-// .yaml, growth and head .obj), every output file out, consistent with each other and read
-// back with core's readers.
+// The export and fbx plugins end to end, with a minimal NodeContext: files in (strands .hgs,
+// pose .yaml, growth and head .obj), every output file out, consistent with each other and
+// read back with core's readers.
 #include "apx.h"
 #include "fbx.h"
 #include "hairgraph/paths.h"
@@ -26,8 +26,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const NodeDescriptor* loadPlugin() {
-  return loadNodeDescriptor(std::string(HAIRGRAPH_PLUGIN_DIR) + "/export.so");
+const NodeDescriptor* loadPlugin(const std::string& name = "export") {
+  return loadNodeDescriptor(std::string(HAIRGRAPH_PLUGIN_DIR) + "/" + name + ".so");
 }
 
 }  // namespace
@@ -41,10 +41,9 @@ TEST(ExportPlugin, SpecFollowsTheContract) {
   std::vector<std::string> in, out;
   for (const auto& p : s.inputs) in.push_back(p.name + ":" + p.type + (p.optional ? "?" : ""));
   for (const auto& p : s.outputs) out.push_back(p.name + p.extension);
-  EXPECT_EQ(
-      in, (std::vector<std::string>{"strands:strands", "pose:pose", "growth:mesh", "head:mesh?"}));
-  EXPECT_EQ(out, (std::vector<std::string>{"apx.apx", "fbx.fbx", "tfx.tfx", "usda.usda", "ply.ply",
-                                           "obj.obj", "strands.hgs"}));
+  EXPECT_EQ(in, (std::vector<std::string>{"strands:strands", "pose:pose", "growth:mesh"}));
+  EXPECT_EQ(out, (std::vector<std::string>{"apx.apx", "tfx.tfx", "usda.usda", "ply.ply", "obj.obj",
+                                           "strands.hgs"}));
   bool has_vertices = false;
   for (const auto& p : s.params) {
     EXPECT_FALSE(p.doc.empty()) << p.name;
@@ -66,14 +65,12 @@ TEST(ExportPlugin, RunsOnFiles) {
   writeStrands(dir.file("in.hgs"), toWorld(truth, pose));
   writePose(dir.file("pose.yaml"), pose);
   writeMesh(dir.file("growth.obj"), growth);
-  writeMesh(dir.file("head.obj"), growth);
 
   TestNodeContext ctx(d->spec(), dir.path, "export");
   ctx.setParam("vertices", "16");
   ctx.setInput("strands", dir.file("in.hgs"));
   ctx.setInput("pose", dir.file("pose.yaml"));
   ctx.setInput("growth", dir.file("growth.obj"));
-  ctx.setInput("head", dir.file("head.obj"));
   d->run(ctx);
   EXPECT_TRUE(ctx.warnings().empty()) << ctx.warnings().front();
   EXPECT_TRUE(fs::exists(dir.file("pictures/guides.png")));
@@ -95,9 +92,58 @@ TEST(ExportPlugin, RunsOnFiles) {
   EXPECT_EQ(t.vertices_per_strand, 16);
   EXPECT_EQ(t.strands.offsets, g.offsets);
   for (size_t i = 0; i < g.points.size(); ++i) EXPECT_EQ(t.strands.points[i], g.points[i]);
-  const FbxScene sc = readFbx(ctx.output("fbx"));
-  ASSERT_EQ(sc.meshes.size(), 2u);
-  EXPECT_EQ(sc.meshes[1].name, "head");
   EXPECT_EQ(readUsda(ctx.output("usda")).strands.offsets, g.offsets);
   EXPECT_EQ(readHairFile(ctx.output("ply")).offsets, g.offsets);
+}
+
+TEST(FbxPlugin, SpecFollowsTheContract) {
+  const NodeDescriptor* d = loadPlugin("fbx");
+  ASSERT_NE(d, nullptr) << dlerror();
+  EXPECT_EQ(d->abi_version, kAbiVersion);
+  EXPECT_STREQ(d->type_name, "fbx");
+  const NodeSpec& s = d->spec();
+  std::vector<std::string> in, out;
+  for (const auto& p : s.inputs) in.push_back(p.name + ":" + p.type + (p.optional ? "?" : ""));
+  for (const auto& p : s.outputs) out.push_back(p.name + p.extension);
+  EXPECT_EQ(in, (std::vector<std::string>{"growth:mesh", "head:mesh?"}));
+  EXPECT_EQ(out, (std::vector<std::string>{"fbx.fbx"}));
+}
+
+// The growth mesh and the head, each as read (vertex order, triangles), in that order; without
+// the head (or with include_head false) the growth mesh alone.
+TEST(FbxPlugin, WritesTheGrowthMeshAndTheHead) {
+  const NodeDescriptor* d = loadPlugin("fbx");
+  ASSERT_NE(d, nullptr) << dlerror();
+  TempDir dir;
+  const TriMesh growth = scalpPatch();
+  writeMesh(dir.file("growth.obj"), growth);
+  TriMesh head = scalpPatch();
+  for (auto v : head.vertices()) head.set_point(v, head.point(v) * 2.0f);
+  writeMesh(dir.file("head.obj"), head);
+  const TriMesh g = readMesh(dir.file("growth.obj")), h = readMesh(dir.file("head.obj"));
+  auto expectMesh = [](const FbxMesh& m, const TriMesh& t, const std::string& name) {
+    EXPECT_EQ(m.name, name);
+    ASSERT_EQ(m.vertices.size(), t.n_vertices());
+    ASSERT_EQ(m.triangles.size(), t.n_faces());
+    for (size_t i = 0; i < m.vertices.size(); ++i) {
+      const auto p = t.point(t.vertex_handle(int(i)));
+      EXPECT_NEAR((m.vertices[i] - Eigen::Vector3d(p[0], p[1], p[2])).norm(), 0.0, 1e-6) << i;
+    }
+  };
+  for (const char* include : {"true", "false"}) {
+    SCOPED_TRACE(include);
+    TestNodeContext ctx(d->spec(), dir.path / include, "fbx");
+    ctx.setParam("include_head", include);
+    ctx.setInput("growth", dir.file("growth.obj"));
+    ctx.setInput("head", dir.file("head.obj"));
+    d->run(ctx);
+    const FbxScene sc = readFbx(ctx.output("fbx"));
+    ASSERT_EQ(sc.meshes.size(), std::string(include) == "true" ? 2u : 1u);
+    expectMesh(sc.meshes[0], g, "growth_mesh");
+    if (sc.meshes.size() == 2) expectMesh(sc.meshes[1], h, "head");
+  }
+  TestNodeContext alone(d->spec(), dir.path / "alone", "fbx");
+  alone.setInput("growth", dir.file("growth.obj"));
+  d->run(alone);
+  EXPECT_EQ(readFbx(alone.output("fbx")).meshes.size(), 1u);
 }
