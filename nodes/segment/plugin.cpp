@@ -74,9 +74,8 @@ void run(NodeContext& ctx) {
   const std::string view = ctx.view() ? ctx.view()->name : std::string("?");
   const std::string who = "segment[" + view + "]";
   const std::string image_path = ctx.input("image");
-  // OpenCV builds its Lab tables (~0.1 s) on a process's first colour conversion to Lab; the
-  // first segment of a run (alone in a re-segmenting rerun) has them built on the other
-  // core while it reads its photo and strokes.
+  // The Lab lattice (lab.h, a few ms once per process) is built on the other core while the
+  // first segment of a run (alone in a re-segmenting rerun) reads its photo and strokes.
   tbb::task_group warm;
   warm.run([] { warmLabTables(); });
   cv::Mat original, stroke_image;

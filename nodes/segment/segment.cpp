@@ -2,6 +2,8 @@
 // GrabCut itself, and the pictures. See segment.h and README.md.
 #include "segment.h"
 
+#include "lab.h"
+
 #include <dlib/image_processing/frontal_face_detector.h>
 #include <dlib/opencv/cv_image.h>
 #include <yaml-cpp/yaml.h>
@@ -111,12 +113,8 @@ ColourModel fitColours(const std::vector<cv::Vec3f>& samples, int k, float min_s
   return m;
 }
 
-cv::Mat toLab(const cv::Mat& bgr) {
-  cv::Mat f, lab;
-  bgr.convertTo(f, CV_32F, 1.0 / 255.0);
-  cv::cvtColor(f, lab, cv::COLOR_BGR2Lab);
-  return lab;
-}
+// OpenCV's float Lab of bgr / 255, without its table set-up (lab.h).
+cv::Mat toLab(const cv::Mat& bgr) { return bgrToLab(bgr); }
 
 /// Keeps connected components of at least `fraction` of the largest one's area.
 cv::Mat keepLargeComponents(const cv::Mat& mask, double fraction) {
@@ -289,10 +287,7 @@ void markOffHairChroma(const cv::Mat& lab, int sil_top, int sil_bottom, cv::Mat&
 
 using namespace detail;
 
-void warmLabTables() {
-  cv::Mat lab;
-  cv::cvtColor(cv::Mat(1, 1, CV_32FC3, cv::Scalar(0.5f, 0.5f, 0.5f)), lab, cv::COLOR_BGR2Lab);
-}
+void warmLabTables() { bgrToLab(cv::Mat(1, 1, CV_8UC3, cv::Scalar(128, 128, 128))); }
 
 cv::Mat offHairColour(const cv::Mat& bgr, const cv::Mat& hair_samples, const cv::Mat& other_samples,
                       const cv::Mat& candidates) {

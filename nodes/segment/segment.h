@@ -86,8 +86,8 @@ cv::Mat autoTrimap(const cv::Mat& bgr, bool* face_found = nullptr, cv::Rect* fac
 /// Whether a face can show in a view at this azimuth (degrees): within 90 deg of the front.
 bool faceMayShow(double azimuth_deg);
 
-/// Builds OpenCV's BGR -> Lab tables (a process's first Lab conversion takes ~0.1 s for it),
-/// so that a caller can have it done on another thread ahead of segmentHair.
+/// Builds the BGR -> Lab lattice (lab.h; a few ms, once per process), so that a caller can
+/// have it done on another thread ahead of segmentHair.
 void warmLabTables();
 
 /// Colour check of a mask against the user's strokes: colour models (k-means in Lab) of the
