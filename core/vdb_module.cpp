@@ -9,12 +9,15 @@
 #include "hairgraph/node.h"
 
 #include <openvdb/openvdb.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_group.h>
 #include <xxhash.h>
 
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <mutex>
 
 namespace hairgraph {
@@ -230,48 +233,62 @@ void writeVdb(const std::string& path, const GridSet& grids) {
   const GridFrame& f = grids.frame;
   if (f.nx <= 0 || f.ny <= 0 || f.nz <= 0 || !(f.voxel > 0))
     throw Error(path + ": cannot write a grid set with an empty frame");
-  openvdb::GridPtrVec out;
   const auto xform = makeTransform(f);
+  // The sizes are checked first; then each grid is built in a task of its own beside the
+  // checksum (one dense pass each; the file is written in the same order as before, so the
+  // bytes do not change). hull, orient3d and diffuse write their grids at the end of their
+  // run, on the serial chain of a re-segmenting rerun.
+  std::vector<std::function<openvdb::GridBase::Ptr()>> build;
   for (const auto& [name, vals] : grids.scalars) {
     if (vals.size() != f.size())
       throw Error(path + ": float grid '" + name + "' has " + std::to_string(vals.size()) +
                   " values, frame needs " + std::to_string(f.size()));
-    auto g = openvdb::FloatGrid::create(0.f);
-    g->setName(name);
-    g->setTransform(xform->copy());
-    auto acc = g->getAccessor();
-    for (int k = 0; k < f.nz; ++k)
-      for (int j = 0; j < f.ny; ++j)
-        for (int i = 0; i < f.nx; ++i) {
-          const float v = vals[f.index(i, j, k)];
-          if (v != 0.f) acc.setValue(openvdb::Coord(i, j, k), v);
-        }
-    putDims(*g, f);
-    out.push_back(g);
+    build.push_back([&f, &xform, &name = name, &vals = vals]() -> openvdb::GridBase::Ptr {
+      auto g = openvdb::FloatGrid::create(0.f);
+      g->setName(name);
+      g->setTransform(xform->copy());
+      auto acc = g->getAccessor();
+      for (int k = 0; k < f.nz; ++k)
+        for (int j = 0; j < f.ny; ++j)
+          for (int i = 0; i < f.nx; ++i) {
+            const float v = vals[f.index(i, j, k)];
+            if (v != 0.f) acc.setValue(openvdb::Coord(i, j, k), v);
+          }
+      putDims(*g, f);
+      return g;
+    });
   }
   for (const auto& [name, vals] : grids.vectors) {
     if (vals.size() != f.size())
       throw Error(path + ": vector grid '" + name + "' has " + std::to_string(vals.size()) +
                   " values, frame needs " + std::to_string(f.size()));
     if (grids.scalars.count(name)) throw Error(path + ": grid name '" + name + "' used twice");
-    auto g = openvdb::Vec3fGrid::create(openvdb::Vec3f(0.f));
-    g->setName(name);
-    g->setTransform(xform->copy());
-    auto acc = g->getAccessor();
-    for (int k = 0; k < f.nz; ++k)
-      for (int j = 0; j < f.ny; ++j)
-        for (int i = 0; i < f.nx; ++i) {
-          const Eigen::Vector3f& v = vals[f.index(i, j, k)];
-          if (!v.isZero(0))
-            acc.setValue(openvdb::Coord(i, j, k), openvdb::Vec3f(v.x(), v.y(), v.z()));
-        }
-    putDims(*g, f);
-    out.push_back(g);
+    build.push_back([&f, &xform, &name = name, &vals = vals]() -> openvdb::GridBase::Ptr {
+      auto g = openvdb::Vec3fGrid::create(openvdb::Vec3f(0.f));
+      g->setName(name);
+      g->setTransform(xform->copy());
+      auto acc = g->getAccessor();
+      for (int k = 0; k < f.nz; ++k)
+        for (int j = 0; j < f.ny; ++j)
+          for (int i = 0; i < f.nx; ++i) {
+            const Eigen::Vector3f& v = vals[f.index(i, j, k)];
+            if (!v.isZero(0))
+              acc.setValue(openvdb::Coord(i, j, k), openvdb::Vec3f(v.x(), v.y(), v.z()));
+          }
+      putDims(*g, f);
+      return g;
+    });
   }
-  if (out.empty()) throw Error(path + ": grid set holds no grids");
+  if (build.empty()) throw Error(path + ": grid set holds no grids");
+  openvdb::GridPtrVec out(build.size());
+  std::string sum;
+  tbb::task_group summing;
+  summing.run([&] { sum = checksum(grids); });
+  tbb::parallel_for(size_t(0), build.size(), [&](size_t i) { out[i] = build[i](); });
+  summing.wait();
   openvdb::MetaMap meta;
   putDims(meta, f);
-  meta.insertMeta("hairgraph:checksum", openvdb::StringMetadata(checksum(grids)));
+  meta.insertMeta("hairgraph:checksum", openvdb::StringMetadata(sum));
   writeAtomic(path, [&](const std::string& tmp) {
     // The file records its own size: OpenVDB may read a truncated tail without noticing,
     // the reader checks this instead. The size is known only once the file is written, so

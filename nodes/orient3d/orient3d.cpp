@@ -12,6 +12,7 @@
 #include <array>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 
 namespace hairgraph {
 
@@ -133,7 +134,6 @@ Orient3dResult computeOrientation3d(const GridFrame& f, const std::vector<float>
                                     const std::vector<OrientView>& views, const Orient3dParams& p) {
   if (outer.size() != f.size()) throw Error("orient3d: outer grid has the wrong size");
   if (views.size() > size_t(kMaxViews)) throw Error("orient3d: more than 64 views");
-  std::vector<ViewData> vd;
   for (const auto& v : views) {
     const cv::Size sz(v.camera.width, v.camera.height);
     if (v.mask.size() != sz || v.orient.angle.size() != sz || v.orient.confidence.size() != sz ||
@@ -141,6 +141,12 @@ Orient3dResult computeOrientation3d(const GridFrame& f, const std::vector<float>
         v.orient.confidence.type() != CV_32F)
       throw Error("orient3d: view " + v.camera.view +
                   ": mask / orientation map do not match the camera's image size or type");
+  }
+  // Each view's smoothed map and confidence scale (~0.08 G instructions a view), one view per
+  // task: alone on the chain of a re-segmenting rerun, this was one core's serial loop.
+  std::vector<std::optional<ViewData>> prepared(views.size());
+  tbb::parallel_for(size_t(0), views.size(), [&](size_t vi) {
+    const OrientView& v = views[vi];
     // Image axes lifted into the world (col -> right, -row -> up), as the camera defines them.
     ViewData d{detail::AffineProjection(v.camera),
                v.camera.towardCamera().normalized(),
@@ -173,8 +179,11 @@ Orient3dResult computeOrientation3d(const GridFrame& f, const std::vector<float>
       std::nth_element(vals.begin(), it, vals.end());
       d.conf_scale = std::max(1e-12, double(*it));
     }
-    vd.push_back(std::move(d));
-  }
+    prepared[vi] = std::move(d);
+  });
+  std::vector<ViewData> vd;
+  vd.reserve(prepared.size());
+  for (auto& d : prepared) vd.push_back(std::move(*d));
 
   Orient3dResult res;
   res.orientation.assign(f.size(), Eigen::Vector3f::Zero());

@@ -1,5 +1,6 @@
 // trace node: growth-mesh roots + orientation grid -> one guide strand per vertex.
 #include <tbb/parallel_invoke.h>
+#include <tbb/task_group.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -123,6 +124,10 @@ void run(NodeContext& ctx) {
   const Strands strands = traceStrands(field, roots, normals, tp, &st, &masks);
   const double ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  // The strands file beside the two pictures (two PNG encodes; trace ends a re-segmenting
+  // rerun's serial chain but for trim, export and the overlays).
+  tbb::task_group pictures;
+  pictures.run([&] { writeStrandPictures(ctx.pictureDir() + "/strands", strands, &roots); });
   writeStrands(ctx.output("strands"), strands);
 
   char msg[512];
@@ -143,7 +148,7 @@ void run(NodeContext& ctx) {
              " roots had no certain step (2-point strands along the bent normal)");
   if (st.stopped_by_length > 0)
     ctx.warn(std::to_string(st.stopped_by_length) + " strands hit max_length");
-  writeStrandPictures(ctx.pictureDir() + "/strands", strands, &roots);
+  pictures.wait();
   ctx.progress(1.0, msg);
 }
 }  // namespace

@@ -8,6 +8,7 @@
 
 #include "trace_picture.h"
 
+#include <tbb/parallel_invoke.h>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
@@ -70,9 +71,15 @@ void drawView(const std::string& path, const Strands& s, const std::vector<Eigen
 
 void writeStrandPictures(const std::string& prefix, const Strands& strands,
                          const std::vector<Eigen::Vector3d>* roots, int height) {
-  // Front: camera at azimuth 0; side: azimuth 90 (camera on +X), camera.h's axes.
-  drawView(prefix + "_front.png", strands, roots, {1, 0, 0}, {0, 0, 1}, height);
-  drawView(prefix + "_side.png", strands, roots, {0, 0, -1}, {1, 0, 0}, height);
+  // Front: camera at azimuth 0; side: azimuth 90 (camera on +X), camera.h's axes. One on
+  // each core: trace's last step, on a re-segmenting rerun's serial chain.
+  tbb::parallel_invoke(
+      [&] {
+        drawView(prefix + "_front.png", strands, roots, {1, 0, 0}, {0, 0, 1}, height);
+      },
+      [&] {
+        drawView(prefix + "_side.png", strands, roots, {0, 0, -1}, {1, 0, 0}, height);
+      });
 }
 
 void rootsFromMesh(TriMesh& mesh, std::vector<Eigen::Vector3d>& roots,
