@@ -78,12 +78,15 @@ def main():
         r = once(args)
         if best is None:
             best = r
+            best_one, best["one_chain"] = r["one"], dict(r["one_by_id"])
             continue
         for k in ("cold", "noop", "one", "cold_cpu", "noop_cpu", "one_cpu"):
             best[k] = min(best[k], r[k])
         best["peak"] = max(best["peak"], r["peak"])
         for i, secs in r["one_by_id"].items():
             best["one_by_id"][i] = min(best["one_by_id"].get(i, secs), secs)
+        if r["one"] < best_one:  # the chain's timeline of the fastest one-view rerun
+            best_one, best["one_start"], best["one_chain"] = r["one"], r["one_start"], r["one_by_id"]
         for t, secs in r["by_type"].items():
             best["by_type"][t] = [min(a, b) for a, b in zip(best["by_type"][t], secs)]
     report(best, args)
@@ -116,7 +119,9 @@ def once(args):
             "noop_cached": sum(n["status"] == "cached" for n in noop_rep["nodes"]),
             "noop_nodes": len(noop_rep["nodes"]),
             "one_ran": [n["id"] for n in one_rep["nodes"] if n["status"] == "ran"],
-            "one_by_id": {n["id"]: n["seconds"] for n in one_rep["nodes"] if n["status"] == "ran"}}
+            "one_by_id": {n["id"]: n["seconds"] for n in one_rep["nodes"] if n["status"] == "ran"},
+            "one_start": {n["id"]: n.get("start_seconds", 0.0) for n in one_rep["nodes"]
+                          if n["status"] == "ran"}}
 
 
 def report(r, args):
@@ -136,6 +141,11 @@ def report(r, args):
     print("one-view rerun, per node (s): " +
           ", ".join(f"{i} {secs:.2f}" for i, secs in r["one_by_id"].items() if not i.startswith("overlay")) +
           f"; overlays {sum(v for i, v in r['one_by_id'].items() if i.startswith('overlay')):.2f} in all")
+    # Where the chain waits: each instance's start and end in the fastest one-view rerun
+    # (seconds from the run's start; the report's start_seconds).
+    print("one-view rerun, timeline of the fastest (start-end s): " +
+          ", ".join(f"{i} {r['one_start'][i]:.2f}-{r['one_start'][i] + secs:.2f}"
+                    for i, secs in r["one_chain"].items() if not i.startswith("overlay")))
     print(f"paper: about 30 s after the last segmentation, laptop with a GPU")
     if args.json:
         with open(args.json, "w") as f:
@@ -143,7 +153,8 @@ def report(r, args):
                        "cold_cpu_seconds": r["cold_cpu"], "noop_cpu_seconds": r["noop_cpu"],
                        "one_view_cpu_seconds": r["one_cpu"], "peak_rss_mb": r["peak"],
                        "per_type": r["by_type"], "one_view_ran": r["one_ran"],
-                       "one_view_per_node": r["one_by_id"]}, f, indent=2)
+                       "one_view_per_node": r["one_by_id"],
+                       "one_view_start": r["one_start"]}, f, indent=2)
 
 
 if __name__ == "__main__":
