@@ -382,8 +382,11 @@ std::vector<uint8_t> insideMesh(const GridFrame& f, const TriMesh& mesh,
                                   box.max() + Eigen::Vector3d::Constant(f.voxel));
   auto rayTest = [&](const Eigen::Vector3d& p, RTCIntersectContext& ctx) -> uint8_t {
     if (!grown.contains(p)) return 0;
-    int escapes = 0;
+    int escapes = 0, left = int(dirs.size());
     for (const auto& d : dirs) {
+      // Inside once the rays left cannot make it more than max_escapes misses.
+      if (escapes + left <= max_escapes) return 1;
+      --left;
       rtcInitIntersectContext(&ctx);
       RTCRay ray;
       ray.org_x = float(p.x());
@@ -409,13 +412,36 @@ std::vector<uint8_t> insideMesh(const GridFrame& f, const TriMesh& mesh,
   auto next = [](int i0, int n) { return std::min(i0 + 2, n - 1); };
   std::vector<uint8_t> sample(f.size(), 2);  // 2 = not cast
   auto isSample = [&](int i, int n) { return (i & 1) == 0 || i == n - 1; };
+  // With `where`, only the samples the second pass reads: those at a voxel of `where` and the
+  // 8 around each of its other voxels (the rest of the head's box is never looked at; the
+  // result is the same voxel for voxel).
+  std::vector<uint8_t> needed;
+  if (!where.empty()) {
+    needed.assign(f.size(), 0);
+    for (int k = 0; k < f.nz; ++k) {  // a few ms: one pass, eight byte stores per voxel
+      const int k0 = coarse(k, f.nz), k1 = next(k0, f.nz);
+      for (int j = 0; j < f.ny; ++j) {
+        const int j0 = coarse(j, f.ny), j1 = next(j0, f.ny);
+        for (int i = 0; i < f.nx; ++i) {
+          if (!where[f.index(i, j, k)]) continue;
+          const int i0 = coarse(i, f.nx), i1 = next(i0, f.nx);
+          for (int c : {k0, k1})
+            for (int b : {j0, j1})
+              for (int a : {i0, i1}) needed[f.index(a, b, c)] = 1;
+        }
+      }
+    }
+  }
   tbb::parallel_for(0, f.nz, [&](int k) {
     if (!isSample(k, f.nz)) return;
     RTCIntersectContext ctx;
     for (int j = 0; j < f.ny; j++) {
       if (!isSample(j, f.ny)) continue;
-      for (int i = 0; i < f.nx; i++)
-        if (isSample(i, f.nx)) sample[f.index(i, j, k)] = rayTest(f.center(i, j, k), ctx);
+      for (int i = 0; i < f.nx; i++) {
+        if (!isSample(i, f.nx)) continue;
+        const size_t idx = f.index(i, j, k);
+        if (needed.empty() || needed[idx]) sample[idx] = rayTest(f.center(i, j, k), ctx);
+      }
     }
   });
   tbb::parallel_for(0, f.nz, [&](int k) {
