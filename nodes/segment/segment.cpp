@@ -41,6 +41,12 @@ constexpr double kCrownRows = 0.15;  ///< the crown's hair samples: above this s
 // Off-hair chromaticity where no face was found (tuned on the synthetic captures).
 constexpr double kCrownShare = 0.1;       ///< crown: this top share of the silhouette's rows
 constexpr double kOffHairMinArea = 0.01;  ///< regions under this share of the image stay
+// Strands over the plain background (tuned on the synthetic captures and harolongo, see README).
+constexpr int kStrandRadius = 40;         ///< neighbourhood of the background / skin colours (px)
+constexpr int kStrandNear = 4;            ///< added only this close to the guess's hair (px)
+constexpr float kStrandMinShare = 0.05f;  ///< least share of background pixels in that box
+constexpr float kStrandResidual = 0.1f;   ///< max squared misfit of the mix, per |hair - bg|^2
+constexpr float kStrandDistRatio = 2.0f;  ///< backdrop at most this much farther than skin
 
 /// Largest detected face (image coordinates), or an empty rect. Retries on a 2x image when
 /// the face is small.
@@ -394,6 +400,85 @@ cv::Mat refineByCoverage(const cv::Mat& bgr, const cv::Mat& mask, const cv::Mat&
   return out;
 }
 
+cv::Mat addStrandsOverBackdrop(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues& cues) {
+  cv::Mat out = mask >= 128;
+  if (cues.backdrop.empty() || cues.silhouette.empty() || cues.textured.empty() ||
+      cues.guess.empty())
+    return out;
+  // Candidates lie near the guess's hair or the mask; the colours around them come from at
+  // most kStrandRadius px away, and distances matter up to twice that (farther, the backdrop
+  // is too rare in the box to count): the work is done on that region only.
+  cv::Mat near_all;
+  cv::dilate(cues.guess | out, near_all,
+             cv::getStructuringElement(cv::MORPH_ELLIPSE,
+                                       cv::Size(2 * kStrandNear + 1, 2 * kStrandNear + 1)));
+  const cv::Rect around = cv::boundingRect(near_all);
+  if (around.empty()) return out;
+  const int m = 2 * kStrandRadius;
+  const cv::Rect roi =
+      cv::Rect(around.x - m, around.y - m, around.width + 2 * m, around.height + 2 * m) &
+      cv::Rect(0, 0, bgr.cols, bgr.rows);
+  const cv::Mat near = near_all(roi), backdrop = cues.backdrop(roi), sil = cues.silhouette(roi),
+                textured = cues.textured(roi), guess = cues.guess(roi);
+  cv::Mat sub = out(roi);  // a view: additions land in `out`
+  const cv::Mat hair0 = sub.clone();
+  cv::Mat lut(1, 256, CV_32F);
+  for (int i = 0; i < 256; ++i) lut.at<float>(i) = float(std::pow(i / 255.0, 2.2));
+  cv::Mat lin;
+  cv::LUT(bgr(roi), lut, lin);  // linear light, where colours mix linearly
+  // The hair's colour: the mask's core (its boundary pixels are mixes already).
+  cv::Mat core;
+  cv::erode(hair0, core,
+            cv::getStructuringElement(cv::MORPH_ELLIPSE,
+                                      cv::Size(2 * kCoverageCore + 1, 2 * kCoverageCore + 1)));
+  if (cv::countNonZero(core) < 200) return out;
+  const cv::Scalar hair_mean = cv::mean(lin, core);
+  const cv::Vec3f F = {float(hair_mean[0]), float(hair_mean[1]), float(hair_mean[2])};
+  // What else lies behind or beside the hair: smooth parts of the figure off the mask (skin,
+  // clothes), the third colour of the mix.
+  const cv::Mat skin = sil & ~textured & ~hair0 & ~backdrop;
+  cv::Mat wb, ws, have_b, have_s;
+  backdrop.convertTo(wb, CV_32F, 1.0 / 255);
+  skin.convertTo(ws, CV_32F, 1.0 / 255);
+  const cv::Mat B = weightedMean(lin, wb, kStrandRadius, have_b);
+  const cv::Mat S = weightedMean(lin, ws, kStrandRadius, have_s);
+  // Candidates: near the guess's hair or the mask, textured (or off the figure), not where
+  // the user said not hair, and nearer the backdrop than to the figure's non-hair (a smooth
+  // cheek beside a lock is in the lock's shadow, darker, and near the hair's colour).
+  cv::Mat allowed = near & (textured | ~sil);
+  if (!cues.not_hair.empty()) allowed &= ~cues.not_hair(roi);
+  const cv::Mat non_hair = sil & ~hair0 & ~backdrop & ~guess;
+  cv::Mat d_backdrop, d_non_hair;
+  cv::distanceTransform(~backdrop, d_backdrop, cv::DIST_L2, 3);
+  cv::distanceTransform(~non_hair, d_non_hair, cv::DIST_L2, 3);
+  for (int y = 0; y < sub.rows; ++y)
+    for (int x = 0; x < sub.cols; ++x) {
+      if (hair0.at<uint8_t>(y, x) || !allowed.at<uint8_t>(y, x)) continue;
+      if (have_b.at<float>(y, x) < kStrandMinShare) continue;
+      if (d_backdrop.at<float>(y, x) >= kStrandDistRatio * d_non_hair.at<float>(y, x)) continue;
+      const cv::Vec3f b = B.at<cv::Vec3f>(y, x);
+      const cv::Vec3f fb = F - b, cb = lin.at<cv::Vec3f>(y, x) - b;
+      const float n2 = fb.dot(fb);
+      if (n2 < kCoverageMinContrast) continue;  // hair and background alike: no telling
+      // c - b = a (F - b) [+ t (S - b)], least squares: a is the hair's share of the pixel.
+      float a = cb.dot(fb) / n2;
+      cv::Vec3f r = cb - a * fb;
+      if (have_s.at<float>(y, x) >= kStrandMinShare) {
+        const cv::Vec3f sb = S.at<cv::Vec3f>(y, x) - b;
+        const float m12 = fb.dot(sb), m22 = sb.dot(sb);
+        const float det = n2 * m22 - m12 * m12;
+        if (det > 1e-3f * n2 * m22) {
+          const float r1 = cb.dot(fb), r2 = cb.dot(sb);
+          a = (r1 * m22 - r2 * m12) / det;
+          const float t = (n2 * r2 - m12 * r1) / det;
+          r = cb - a * fb - t * sb;
+        }
+      }
+      if (a >= 0.5f && r.dot(r) < kStrandResidual * n2) sub.at<uint8_t>(y, x) = 255;
+    }
+  return out;
+}
+
 Brightness parseBrightness(const std::string& name) {
   if (name == "none") return Brightness::None;
   if (name == "brighten") return Brightness::Brighten;
@@ -622,7 +707,7 @@ bool faceMayShow(double azimuth_deg) {
 }
 
 cv::Mat autoTrimap(const cv::Mat& bgr, bool* face_found, cv::Rect* face_out, cv::Mat* support,
-                   bool find_face) {
+                   bool find_face, cv::Mat* backdrop, cv::Mat* silhouette) {
   const int W = bgr.cols, H = bgr.rows;
   cv::Rect face;
   tbb::task_group face_search;
@@ -648,6 +733,8 @@ cv::Mat autoTrimap(const cv::Mat& bgr, bool* face_found, cv::Rect* face_out, cv:
   cv::morphologyEx(sil, sil, cv::MORPH_OPEN, k5);
   cv::morphologyEx(sil, sil, cv::MORPH_CLOSE, k5);
   sil = fillHoles(keepLargeComponents(sil, 0.1));
+  if (backdrop) *backdrop = ~sil & (bgdist < 3.0f);
+  if (silhouette) *silhouette = sil.clone();
 
   int sil_top = H, sil_bottom = 0;
   for (int y = 0; y < H; ++y)
@@ -756,9 +843,11 @@ SegmentResult segmentHair(const cv::Mat& bgr, const StrokeLabels& labels,
   if (bgr.empty() || bgr.type() != CV_8UC3)
     throw Error("segment[" + options.view + "]: the photo is not an 8-bit colour image");
   SegmentResult res;
+  StrandCues cues;
   cv::Mat trimap, support;
   if (options.auto_guess) {
-    trimap = autoTrimap(bgr, &res.face_found, &res.face, &support, options.find_face);
+    trimap = autoTrimap(bgr, &res.face_found, &res.face, &support, options.find_face,
+                        &cues.backdrop, &cues.silhouette);
   } else {
     trimap = cv::Mat(bgr.size(), CV_8U, cv::Scalar(cv::GC_PR_BGD));
   }
@@ -822,16 +911,31 @@ SegmentResult segmentHair(const cv::Mat& bgr, const StrokeLabels& labels,
     cv::Mat drop = mask & ~support & (trimap != cv::GC_FGD);
     mask &= ~drop;
   }
+  cv::Mat off_colour;
   if (colour_check) {
     // The texture cue takes skin for hair where it is speckled or under frizz (a curly
     // profile's face), and GrabCut keeps it when it started as hair: what is far from the
     // colours of the user's hair strokes and near those of their not-hair strokes on the
-    // figure (off the plain background) is not hair.
+    // figure (off the plain background) is not hair. (Judged everywhere but the user's
+    // hair: the strands added below must pass it too.)
     const cv::Mat other = labels.not_hair & on_figure;
-    mask.setTo(0, offHairColour(bgr, labels.hair, other, mask & (trimap != cv::GC_FGD)));
+    off_colour = offHairColour(bgr, labels.hair, other, trimap != cv::GC_FGD);
+    mask.setTo(0, off_colour);
   }
   // GrabCut's smoothness gives the hair the sparse strands and strand shadows next to it.
   mask = refineByCoverage(bgr, mask, trimap == cv::GC_FGD);
+  if (options.auto_guess) {
+    // GrabCut's colour models lose sparse hair over the backdrop, whose pixels mix the
+    // hair's colour with the background's (the far side's locks of a real hair model).
+    cues.textured = support;
+    cues.guess = (trimap == cv::GC_PR_FGD) | (trimap == cv::GC_FGD);
+    // Not where the user said not hair, nor where their strokes' colours say so (the skin of
+    // a curly profile under frizz, beside the backdrop, unmixes as half hair).
+    if (have_strokes && !labels.not_hair.empty()) cues.not_hair = labels.not_hair.clone();
+    if (!off_colour.empty())
+      cues.not_hair = cues.not_hair.empty() ? off_colour : (cues.not_hair | off_colour);
+    mask = addStrandsOverBackdrop(bgr, mask, cues);
+  }
   // Specks far from the hair are GrabCut noise; hair's own holes stay.
   mask = keepLargeComponents(mask, 0.02);
   res.mask = mask;

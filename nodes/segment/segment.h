@@ -79,9 +79,28 @@ struct SegmentResult {
 
 /// Automatic first guess as GrabCut labels: border-colour silhouette (background outside),
 /// the detected face's skin as not hair, the head region above/around it as probable hair.
-/// `support` (optional) receives where the image is textured enough to be hair.
+/// `support` (optional) receives where the image is textured enough to be hair, `backdrop`
+/// (optional) the plain background (off the figure, near a border colour), `silhouette`
+/// (optional) the figure: what differs from every border colour.
 cv::Mat autoTrimap(const cv::Mat& bgr, bool* face_found = nullptr, cv::Rect* face = nullptr,
-                   cv::Mat* support = nullptr, bool find_face = true);
+                   cv::Mat* support = nullptr, bool find_face = true, cv::Mat* backdrop = nullptr,
+                   cv::Mat* silhouette = nullptr);
+
+/// What the automatic guess knows for addStrandsOverBackdrop (CV_8U masks of the photo).
+struct StrandCues {
+  cv::Mat backdrop;    ///< the plain background
+  cv::Mat silhouette;  ///< the figure
+  cv::Mat textured;    ///< textured enough to be hair
+  cv::Mat guess;       ///< the first guess's (probable) hair
+  cv::Mat not_hair;    ///< the user's not-hair strokes (may be empty)
+};
+/// Adds the pixels that are at least half hair over the plain background: each candidate's
+/// colour (linear light) is unmixed into the hair's colour (the mask's core), the backdrop's
+/// and, where the figure's smooth non-hair (skin, clothes) is near, its colour; a pixel whose
+/// hair share is 0.5 or more and whose colour the mix explains is added. Candidates lie within
+/// 4 px of the guess's hair or the mask, textured or off the figure, and nearer (up to 2x) the
+/// backdrop than the figure's non-hair. Only adds.
+cv::Mat addStrandsOverBackdrop(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues& cues);
 
 /// Whether a face can show in a view at this azimuth (degrees): within 90 deg of the front.
 bool faceMayShow(double azimuth_deg);

@@ -2,7 +2,8 @@
 // their true masks: the curly capture's profiles, whose speckled skin under the frizz the
 // texture cue takes for hair (issue 6: guides ran down past the jaw through that face), and
 // the long capture's front views, whose neck and chest under sparse strands it took for hair
-// (issue 4), and the back of wavy hair, whose shirt under the lower locks it took for hair.
+// (issue 4), and the back of wavy hair, whose shirt under the lower locks it took for hair,
+// and the sparse strands of wavy hair's front views over the backdrop, which GrabCut lost.
 #include "segment.h"
 #include "synth.h"
 
@@ -120,4 +121,29 @@ TEST(SegmentCapture, WavyBackShirtIsNotHair) {
   std::cout << "180: IoU " << iou << ", extra " << 100 * extra << " % of the true hair\n";
   EXPECT_LT(extra, 0.08);
   EXPECT_GE(iou, 0.82);
+}
+
+// The front views of wavy hair: the locks hang beside the neck over the plain background,
+// their lower strands sparse, and GrabCut's colour models gave those to the background
+// (missed hair 16.8 % / 16.1 % of the true hair in 000 / 315, IoU 0.81 / 0.83). Unmixed into
+// the hair's and the backdrop's colours, the pixels at least half hair are added back:
+// missed 11.1 % / 10.6 %, IoU 0.86 / 0.87, extra hair still under 5 %. Without strokes.
+TEST(SegmentCapture, WavyFrontStrandsOverTheBackdropAreHair) {
+  const auto views = renderViews("wavy", {0, 315});
+  for (size_t i = 0; i < views.size(); ++i) {
+    const RenderedView& v = views[i];
+    const char* name = i == 0 ? "000" : "315";
+    SegmentOptions opt;
+    opt.view = name;
+    const cv::Mat mask = segmentHair(v.photo, StrokeLabels{}, opt).mask;
+    const double hair = cv::countNonZero(v.truth);
+    const double missed = cv::countNonZero(v.truth & ~mask) / hair;
+    const double extra = cv::countNonZero(mask & ~v.truth) / hair;
+    const double iou = maskIoU(mask, v.truth);
+    std::cout << name << ": IoU " << iou << ", missed " << 100 * missed << " %, extra "
+              << 100 * extra << " % of the true hair\n";
+    EXPECT_LT(missed, 0.13) << name;
+    EXPECT_LT(extra, 0.05) << name;
+    EXPECT_GE(iou, 0.85) << name;
+  }
 }

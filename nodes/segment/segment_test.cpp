@@ -254,6 +254,66 @@ TEST(Segment, OffHairColourFollowsTheStrokes) {
   EXPECT_EQ(cv::countNonZero(offHairColour(img, hair_strokes, dab, all)), 0);
 }
 
+// Sparse strands over the plain background: a pixel at least half covered by hair (the
+// truth's rule) is added, one less covered is not, and neither is the edge of smooth skin
+// against the backdrop (a mix of two colours, neither of them the hair's).
+TEST(Segment, StrandsOverTheBackdropAreAddedByTheirCoverage) {
+  const int W = 200, H = 200;
+  const cv::Vec3b bg(185, 180, 180), hair(40, 55, 80), skin(130, 160, 210);  // BGR
+  auto mix = [](const cv::Vec3b& f, const cv::Vec3b& b, double a) {
+    cv::Vec3b out;
+    for (int c = 0; c < 3; ++c) {  // in linear light, as light mixes
+      const double lf = std::pow(f[c] / 255.0, 2.2), lb = std::pow(b[c] / 255.0, 2.2);
+      out[c] = cv::saturate_cast<uint8_t>(255.0 * std::pow(a * lf + (1 - a) * lb, 1 / 2.2));
+    }
+    return out;
+  };
+  cv::Mat img(H, W, CV_8UC3, cv::Scalar(bg[0], bg[1], bg[2]));
+  cv::Mat mask = cv::Mat::zeros(H, W, CV_8U), dense = mask.clone(), thin = mask.clone(),
+          sparse = mask.clone(), skin_disc = mask.clone();
+  cv::RNG rng(5);
+  for (int y = 40; y < 160; ++y) {
+    for (int x = 40; x < 100; ++x) {  // the dense hair, textured
+      const int d = rng.uniform(-10, 11);
+      img.at<cv::Vec3b>(y, x) = cv::Vec3b(cv::saturate_cast<uint8_t>(hair[0] + d),
+                                          cv::saturate_cast<uint8_t>(hair[1] + d),
+                                          cv::saturate_cast<uint8_t>(hair[2] + d));
+      mask.at<uint8_t>(y, x) = 255;
+    }
+    for (int x = 104; x < 136; x += 4) {  // one-pixel strands: 80 % and 30 % covered
+      const bool full = (x / 4) % 2 == 0;
+      img.at<cv::Vec3b>(y, x) = mix(hair, bg, full ? 0.8 : 0.3);
+      (full ? thin : sparse).at<uint8_t>(y, x) = 255;
+    }
+  }
+  // A smooth skin disc beside the strands, its outline a half-and-half mix with the backdrop.
+  cv::circle(skin_disc, {168, 100}, 24, 255, cv::FILLED);
+  cv::Mat ring;
+  cv::dilate(skin_disc, ring, cv::Mat());
+  ring &= ~skin_disc;
+  img.setTo(cv::Scalar(skin[0], skin[1], skin[2]), skin_disc);
+  const cv::Vec3b edge = mix(skin, bg, 0.5);
+  img.setTo(cv::Scalar(edge[0], edge[1], edge[2]), ring);
+  cv::Mat skin_inner;
+  cv::erode(skin_disc, skin_inner, cv::getStructuringElement(cv::MORPH_ELLIPSE, {9, 9}));
+
+  StrandCues cues;
+  cues.silhouette = mask | skin_disc | ring;
+  cues.backdrop = ~(cues.silhouette | thin | sparse);
+  cues.textured = ~skin_inner;  // hair and every outline are textured, the skin is smooth
+  cues.guess = cv::Mat::zeros(H, W, CV_8U);
+  cues.guess(cv::Rect(40, 40, 160, 120)).setTo(255);  // the guess reaches over the skin's edge
+  const cv::Mat out = addStrandsOverBackdrop(img, mask, cues);
+  EXPECT_EQ(cv::countNonZero(out & mask), cv::countNonZero(mask));  // only adds
+  EXPECT_GT(cv::countNonZero(out & thin), 0.95 * cv::countNonZero(thin));
+  EXPECT_EQ(cv::countNonZero(out & sparse), 0);
+  EXPECT_EQ(cv::countNonZero(out & (ring | skin_disc)), 0);
+  EXPECT_EQ(cv::countNonZero(out & cues.backdrop), 0);
+  // The user's not-hair strokes win.
+  cues.not_hair = thin.clone();
+  EXPECT_EQ(cv::countNonZero(addStrandsOverBackdrop(img, mask, cues) & thin), 0);
+}
+
 TEST(Segment, BrightnessPresets) {
   cv::Mat img(10, 10, CV_8UC3, cv::Scalar(60, 60, 60));
   EXPECT_GT(applyBrightness(img, Brightness::Brighten).at<cv::Vec3b>(0, 0)[0], 60);
