@@ -135,9 +135,16 @@ TEST_F(RunTest, ReportHasTheDocumentedFields) {
   auto j = nlohmann::json::parse(readText(dir / "report.json"));
   EXPECT_TRUE(j.at("total_seconds").is_number());
   ASSERT_EQ(j.at("nodes").size(), 9u);
+  const double total = j.at("total_seconds").get<double>();
+  double sum_start = -1;
   for (const auto& n : j.at("nodes")) {
-    EXPECT_EQ(n.size(), 6u) << n.dump();
+    EXPECT_EQ(n.size(), 7u) << n.dump();
     EXPECT_TRUE(n.at("seconds").is_number());
+    // Started within the run, and ended within it.
+    const double start = n.at("start_seconds").get<double>();
+    EXPECT_GE(start, 0.0);
+    EXPECT_LE(start + n.at("seconds").get<double>(), total);
+    if (n.at("id") == "sum") sum_start = start;
     EXPECT_EQ(n.at("key").get<std::string>().size(), 32u);
     std::string id = n.at("id");
     if (id == "sum") {
@@ -146,6 +153,12 @@ TEST_F(RunTest, ReportHasTheDocumentedFields) {
     } else {
       EXPECT_EQ(n.at("view"), id.substr(id.find('[') + 1, 3));
     }
+  }
+  // sum gathers the per-view instances: it starts after every one of them has ended.
+  for (const auto& n : j.at("nodes")) {
+    if (n.at("id") == "sum") continue;
+    EXPECT_LE(n.at("start_seconds").get<double>() + n.at("seconds").get<double>(), sum_start)
+        << n.dump();
   }
 }
 
