@@ -969,6 +969,30 @@ Report evaluate(const Options& opt) {
   else
     rep.notes.push_back("no truth strands.data: strand and grid metrics skipped");
 
+  // Truth substituted for the orientation stages, to rerun trace (or diffuse) on it.
+  auto substitute = [&](const std::string& stage, const std::string& out, bool outer_only) {
+    if (!truth || !true_pose || !exists(R + "/" + stage))
+      throw Error(
+          "eval: a true field needs truth/strands.data, truth/pose.yaml and the "
+          "result's " +
+          stage);
+    GridSet g = readGrids(R + "/" + stage);
+    const auto tru = trueOrientation(*truth, *true_pose, g.frame);
+    auto it = g.vectors.find("orientation");
+    if (it == g.vectors.end()) throw Error("eval: " + R + "/" + stage + " has no orientation grid");
+    const std::vector<float>* outer = outer_only ? &g.scalar("outer") : nullptr;
+    size_t replaced = 0;
+    for (size_t i = 0; i < it->second.size(); ++i)
+      if (tru[i].squaredNorm() > 0 && (!outer || (*outer)[i] > 0.5f)) {
+        it->second[i] = tru[i];
+        ++replaced;
+      }
+    writeGrids(out, g);
+    say("true field on " + stage + ": " + std::to_string(replaced) + " voxels");
+  };
+  if (!opt.true_field_out.empty()) substitute("diffuse.vdb", opt.true_field_out, false);
+  if (!opt.true_outer_out.empty()) substitute("orient3d.vdb", opt.true_outer_out, true);
+
   if (truth && true_pose) {
     struct G {
       const char* file;

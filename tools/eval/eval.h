@@ -300,6 +300,13 @@ struct Options {
   /// Non-empty: write the fitted template pose there (a pose.yaml the pose node's `manual`
   /// input takes: the true pose of the template, to rerun a capture with it).
   std::string fit_pose_out;
+  /// Non-empty: write the result's diffuse grid there with "orientation" replaced by the
+  /// true strands' direction (trueOrientation, through the true pose) in every voxel they
+  /// pass, ours elsewhere: trace's input with the truth substituted for orient2d..diffuse.
+  std::string true_field_out;
+  /// Non-empty: the same on the result's orient3d grid, on its outer voxels only (diffuse's
+  /// input with the truth substituted for orient2d..orient3d).
+  std::string true_outer_out;
   std::vector<Threshold> thresholds = defaultThresholds();
   double spacing_cm = 0.1;
   double volume_voxel_cm = 0.5;

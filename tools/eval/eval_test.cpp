@@ -611,3 +611,48 @@ TEST(Eval, ComposeAndInverseAreSimilarities) {
   EXPECT_LT((compose(a, b).apply(p) - a.apply(b.apply(p))).norm(), 1e-12);
   EXPECT_LT((inverse(a).apply(a.apply(p)) - p).norm(), 1e-12);
 }
+
+TEST(Eval, TrueFieldReplacesTheOrientationWhereTrueStrandsPass) {
+  // The result's field points along x everywhere; the truth's strands run along (c, -c, 0).
+  TempDir d;
+  writeCase(d, Eigen::Vector3f(1, 0, 0));
+  GridSet g = readGrids(d / "out/stages/orient3d.vdb");
+  for (auto& o : g.vectors["orientation"]) o = Eigen::Vector3f(1, 0, 0);
+  for (auto& h : g.scalars["hull"]) h = 1;
+  auto& outer_grid = g.scalars["outer"];  // every third voxel "outer"
+  for (size_t i = 0; i < outer_grid.size(); ++i) outer_grid[i] = i % 3 == 0 ? 1.f : 0.f;
+  writeGrids(d / "out/stages/diffuse.vdb", g);
+  writeGrids(d / "out/stages/orient3d.vdb", g);
+  Options opt;
+  opt.truth_dir = d / "truth";
+  opt.result_dir = d / "out";
+  opt.true_field_out = d / "field.vdb";
+  opt.true_outer_out = d / "outer.vdb";
+  evaluate(opt);
+  const Strands truth = readUscData(d / "truth/strands.data");
+  const Pose pose = readPose(d / "truth/pose.yaml");
+  const auto tru = trueOrientation(truth, pose, g.frame);
+  const GridSet f = readGrids(d / "field.vdb"), o = readGrids(d / "outer.vdb");
+  const auto& outer = g.scalar("outer");
+  size_t on = 0, kept = 0, outer_on = 0;
+  for (size_t i = 0; i < g.frame.size(); ++i) {
+    const Eigen::Vector3f a = f.vector("orientation")[i], b = o.vector("orientation")[i];
+    if (tru[i].squaredNorm() > 0) {
+      ++on;
+      EXPECT_LT(std::abs(std::abs(a.dot(Eigen::Vector3f(kC, -kC, 0))) - 1), 1e-4f);
+      if (outer[i] > 0.5f) {
+        ++outer_on;
+        EXPECT_EQ(b, tru[i]);
+      } else {
+        EXPECT_EQ(b, Eigen::Vector3f(1, 0, 0));
+      }
+    } else {
+      ++kept;
+      EXPECT_EQ(a, Eigen::Vector3f(1, 0, 0));
+    }
+  }
+  EXPECT_GT(on, 100u);
+  EXPECT_GT(kept, 100u);
+  EXPECT_GT(outer_on, 20u);
+  EXPECT_LT(outer_on, on);
+}

@@ -17,6 +17,7 @@ void usage() {
       "usage: hairgraph-eval --truth DIR --result DIR [--json FILE] [--growth FILE.obj]\n"
       "                      [--excursion CM] [--u-depth CM] [--truth-frame] [-v]\n"
       "                      [--ceiling [M]] [--template-head FILE.obj] [--fit-pose FILE]\n"
+      "                      [--true-field FILE.vdb] [--true-outer FILE.vdb]\n"
       "  DIR of --truth: a capture's truth/ folder (or the capture, holding truth/)\n"
       "  DIR of --result: a run's --out folder (or its stages/ folder)\n"
       "  --excursion: guides leaving the true hair volume by more are counted (2 cm)\n"
@@ -70,6 +71,10 @@ int main(int argc, char** argv) {
       opt.template_head = value();
     else if (a == "--fit-pose")
       opt.fit_pose_out = value();
+    else if (a == "--true-field")
+      opt.true_field_out = value();
+    else if (a == "--true-outer")
+      opt.true_outer_out = value();
     else if (a == "--ceiling") {
       opt.ceiling_vertices = 8;
       // The count is optional: taken when the next argument is a whole number.
