@@ -470,6 +470,16 @@ std::vector<uint8_t> insideMesh(const GridFrame& f, const TriMesh& mesh,
   return inside;
 }
 
+Eigen::Vector3f bendTowardGravity(const Eigen::Vector3f& n, double bend_deg) {
+  if (bend_deg == 0) return n;
+  const Eigen::Vector3f g(0, -1, 0);
+  const Eigen::Vector3f t = g - g.dot(n) * n;
+  // Where the scalp is (nearly) level, "downhill" has no direction: keep the normal.
+  if (t.norm() < 1e-3f) return n;
+  const double b = bend_deg * M_PI / 180.0;
+  return (float(std::cos(b)) * n + float(std::sin(b)) * t.normalized()).normalized();
+}
+
 DiffuseResult diffuseOrientation(const GridFrame& f, const std::vector<float>& hull,
                                  const std::vector<Eigen::Vector3f>& orientation,
                                  const TriMesh& growth, const TriMesh& head,
@@ -505,7 +515,7 @@ DiffuseResult diffuseOrientation(const GridFrame& f, const std::vector<float>& h
     if (in_hull[i] && orientation[i].squaredNorm() > 0)
       d = orientation[i].normalized();
     else if (res.growth[i])
-      d = gn[i];
+      d = bendTowardGravity(gn[i], p.growth_bend_deg);
     if (d.squaredNorm() > 0) {
       label[i] = kKnown;
       values[i] = outerProduct(d);

@@ -57,7 +57,15 @@ struct DiffuseParams {
   bool largest = true;  ///< eigenvector of the largest eigenvalue (false: the paper's "smallest")
   int max_escapes = 4;  ///< inside-head test, of 26 rays
   bool cascade = true;  ///< coarse-grid initial guess
+  /// Growth voxels: the scalp normal turned this far toward gravity's direction along the
+  /// scalp (0 = the normal, the paper; 90 = along the scalp, downhill). The node's default is
+  /// 45; the struct keeps the paper's 0.
+  double growth_bend_deg = 0;
 };
+
+/// A growth voxel's direction: the unit normal n turned by `bend_deg` toward (0,-1,0)'s
+/// component along the surface; n itself where that component vanishes (crown, chin).
+Eigen::Vector3f bendTowardGravity(const Eigen::Vector3f& n, double bend_deg);
 
 struct DiffuseResult {
   std::vector<Eigen::Vector3f> orientation;  ///< unit in the domain, zero elsewhere

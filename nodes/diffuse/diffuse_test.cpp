@@ -302,3 +302,76 @@ TEST(Diffuse, PaperSizeGridTiming) {
       r.seconds_inside, r.seconds_solve, r.seconds_eigen);
   EXPECT_LE(r.stats.relative_residual, 1e-4);
 }
+
+TEST(Diffuse, BendTowardGravity) {
+  const Eigen::Vector3f side(1, 0, 0), crown(0, 1, 0);
+  EXPECT_EQ(bendTowardGravity(side, 0), side);  // the paper's normal, bit for bit
+  const float c = float(std::sqrt(0.5));
+  EXPECT_LT((bendTowardGravity(side, 45) - Eigen::Vector3f(c, -c, 0)).norm(), 1e-6f);
+  EXPECT_LT((bendTowardGravity(side, 90) - Eigen::Vector3f(0, -1, 0)).norm(), 1e-6f);
+  EXPECT_EQ(bendTowardGravity(crown, 45), crown);  // level scalp: no downhill direction
+  // A tilted normal turns within its vertical plane and stays unit.
+  const Eigen::Vector3f n = Eigen::Vector3f(0, 1, 1).normalized();
+  const Eigen::Vector3f b = bendTowardGravity(n, 30);
+  EXPECT_NEAR(b.norm(), 1.f, 1e-6f);
+  EXPECT_NEAR(b.x(), 0.f, 1e-6f);
+  EXPECT_NEAR(angleDeg(b, n), 30.0, 1e-3);
+}
+
+TEST(Diffuse, HairCombedDownOverTheHeadNeedsBentGrowthVoxels) {
+  // Hair lying on a head (ball of radius 12): a 4-voxel layer over the upper half, combed
+  // down along the scalp (the true field: gravity along the sphere). Its outer voxels
+  // carry that field; the growth mesh is the scalp itself.
+  GridFrame f = boxFrame(40, 40, 40, 1.0);
+  auto trueDir = [](const Eigen::Vector3d& p) -> Eigen::Vector3f {
+    const Eigen::Vector3d n = p.normalized(), g(0, -1, 0);
+    const Eigen::Vector3d t = g - g.dot(n) * n;
+    return t.norm() > 1e-6 ? Eigen::Vector3f(t.normalized().cast<float>())
+                           : Eigen::Vector3f::Zero();
+  };
+  std::vector<float> hull(f.size(), 0.f);
+  std::vector<Eigen::Vector3f> orient(f.size(), Eigen::Vector3f::Zero());
+  for (int k = 0; k < f.nz; ++k)
+    for (int j = 0; j < f.ny; ++j)
+      for (int i = 0; i < f.nx; ++i) {
+        const Eigen::Vector3d p = f.center(i, j, k);
+        const double r = p.norm();
+        if (p.y() < 0 || r > 16.5) continue;
+        hull[f.index(i, j, k)] = 1;
+        if (r > 15.5) orient[f.index(i, j, k)] = trueDir(p);
+      }
+  TriMesh head = uvSphere(12.0, 64, 32);
+  TriMesh scalp = uvSphere(12.3, 64, 32);
+  scalp.request_vertex_status();
+  scalp.request_edge_status();
+  scalp.request_face_status();
+  for (auto v : scalp.vertices())  // the growth mesh: the upper half only
+    if (scalp.point(v)[1] < 0.5) scalp.delete_vertex(v, true);
+  scalp.garbage_collection();
+  // The field next to the scalp (radius 12.8-14, just above the growth voxels): the
+  // hair lies along it, so the paper's normals, standing out of the scalp, are ~90 deg off
+  // there and send strands out of a thin layer (trace's "left the hull" on harolongo).
+  auto nearScalpError = [&](double bend) {
+    DiffuseParams p;
+    p.growth_bend_deg = bend;
+    const DiffuseResult r = diffuseOrientation(f, hull, orient, scalp, head, p);
+    std::vector<double> err;
+    for (size_t idx = 0; idx < f.size(); ++idx) {
+      const Eigen::Vector3d c =
+          f.center(int(idx % size_t(f.nx)), int((idx / size_t(f.nx)) % size_t(f.ny)),
+                   int(idx / (size_t(f.nx) * f.ny)));
+      const double rr = c.norm();
+      if (!hull[idx] || r.known[idx] || r.inside_head[idx] || rr < 12.8 || rr > 14) continue;
+      if (c.y() < 3 || Eigen::Vector2d(c.x(), c.z()).norm() < 5) continue;
+      err.push_back(angleDeg(r.orientation[idx], trueDir(c)));
+    }
+    std::sort(err.begin(), err.end());
+    EXPECT_GT(err.size(), 500u);
+    return err.empty() ? 180.0 : err[err.size() / 2];
+  };
+  const double paper_err = nearScalpError(0), bent_err = nearScalpError(45);
+  std::printf("combed layer: near-scalp median error, normals %.1f deg, bent 45 %.1f deg\n",
+              paper_err, bent_err);
+  EXPECT_GT(paper_err, 75.0);
+  EXPECT_LT(bent_err, 45.0);
+}

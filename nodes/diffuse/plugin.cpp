@@ -55,6 +55,15 @@ const NodeSpec& spec() {
          25,
          "inside-head test: at most this many of 26 rays may miss the head",
          {}},
+        {"growth_bend_deg",
+         ParamType::Float,
+         "45",
+         0,
+         90,
+         "growth voxels: the scalp normal turned this far toward gravity along the scalp (0 = "
+         "the normal, the paper; 90 = along the scalp; 45 = trace's bend_deg, the direction it "
+         "starts strands in)",
+         {}},
     };
     return n;
   }();
@@ -66,6 +75,7 @@ void run(NodeContext& ctx) {
   p.tolerance = ctx.params().getFloat("tolerance");
   p.largest = ctx.params().getString("eigenvector") == "largest";
   p.max_escapes = int(ctx.params().getInt("max_escapes"));
+  p.growth_bend_deg = ctx.params().getFloat("growth_bend_deg");
   GridSet grid;
   TriMesh growth, head;
   // Three files, on both cores (a re-segmenting rerun has nothing else to run meanwhile).
@@ -113,7 +123,7 @@ void run(NodeContext& ctx) {
 }  // namespace hairgraph
 
 HAIRGRAPH_NODE_ENTRY {
-  static const hairgraph::NodeDescriptor d{hairgraph::kAbiVersion, "diffuse", 1, &hairgraph::spec,
+  static const hairgraph::NodeDescriptor d{hairgraph::kAbiVersion, "diffuse", 2, &hairgraph::spec,
                                            &hairgraph::run};
   return &d;
 }
