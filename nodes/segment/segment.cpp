@@ -47,6 +47,9 @@ constexpr int kStrandNear = 4;            ///< added only this close to the gues
 constexpr float kStrandMinShare = 0.05f;  ///< least share of background pixels in that box
 constexpr float kStrandResidual = 0.1f;   ///< max squared misfit of the mix, per |hair - bg|^2
 constexpr float kStrandDistRatio = 2.0f;  ///< backdrop at most this much farther than skin
+/// Least share of smooth skin in that box for dropSkinMixes: smaller smooth patches are holes
+/// in the hair as often as skin.
+constexpr float kSkinMinShare = 0.15f;
 
 /// Largest detected face (image coordinates), or an empty rect. Retries on a 2x image when
 /// the face is small.
@@ -400,6 +403,70 @@ cv::Mat refineByCoverage(const cv::Mat& bgr, const cv::Mat& mask, const cv::Mat&
   return out;
 }
 
+/// Linear-light copy of an 8-bit image (colours mix linearly there).
+cv::Mat linearLight(const cv::Mat& bgr) {
+  cv::Mat lut(1, 256, CV_32F);
+  for (int i = 0; i < 256; ++i) lut.at<float>(i) = float(std::pow(i / 255.0, 2.2));
+  cv::Mat lin;
+  cv::LUT(bgr, lut, lin);
+  return lin;
+}
+
+cv::Mat dropSkinMixes(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues& cues,
+                      const cv::Mat& keep) {
+  cv::Mat out = mask >= 128;
+  if (cues.backdrop.empty() || cues.silhouette.empty() || cues.textured.empty()) return out;
+  const cv::Rect hair = cv::boundingRect(out);
+  if (hair.empty()) return out;
+  // Colours come from at most kStrandRadius px away: the mask's box and that margin (twice,
+  // so that the box filters' borders lie beyond every pixel judged).
+  const int m = 2 * kStrandRadius;
+  const cv::Rect roi = cv::Rect(hair.x - m, hair.y - m, hair.width + 2 * m, hair.height + 2 * m) &
+                       cv::Rect(0, 0, bgr.cols, bgr.rows);
+  cv::Mat sub = out(roi);  // a view: the drops land in `out`
+  const cv::Mat hair0 = sub.clone(), backdrop = cues.backdrop(roi);
+  const cv::Mat lin = linearLight(bgr(roi));
+  cv::Mat core;
+  cv::erode(hair0, core,
+            cv::getStructuringElement(cv::MORPH_ELLIPSE,
+                                      cv::Size(2 * kCoverageCore + 1, 2 * kCoverageCore + 1)));
+  if (cv::countNonZero(core) < 200) return out;
+  const cv::Scalar hair_mean = cv::mean(lin, core);
+  const cv::Vec3f F = {float(hair_mean[0]), float(hair_mean[1]), float(hair_mean[2])};
+  const cv::Mat skin = cues.silhouette(roi) & ~cues.textured(roi) & ~hair0 & ~backdrop;
+  cv::Mat wb, ws, have_b, have_s;
+  backdrop.convertTo(wb, CV_32F, 1.0 / 255);
+  skin.convertTo(ws, CV_32F, 1.0 / 255);
+  const cv::Mat B = weightedMean(lin, wb, kStrandRadius, have_b);
+  const cv::Mat S = weightedMean(lin, ws, kStrandRadius, have_s);
+  const cv::Mat kept = keep.empty() ? cv::Mat::zeros(sub.size(), CV_8U) : cv::Mat(keep(roi));
+  for (int y = 0; y < sub.rows; ++y)
+    for (int x = 0; x < sub.cols; ++x) {
+      if (!hair0.at<uint8_t>(y, x) || kept.at<uint8_t>(y, x)) continue;
+      if (have_s.at<float>(y, x) < kSkinMinShare) continue;
+      const cv::Vec3f sv = S.at<cv::Vec3f>(y, x);
+      const cv::Vec3f fs = F - sv, cs = lin.at<cv::Vec3f>(y, x) - sv;
+      const float n2 = fs.dot(fs);
+      if (n2 < kCoverageMinContrast) continue;  // hair and skin alike: no telling
+      // c - s = a (F - s) [+ t (B - s)], least squares: a is the hair's share of the pixel.
+      float a = cs.dot(fs) / n2;
+      cv::Vec3f r = cs - a * fs;
+      if (have_b.at<float>(y, x) >= kStrandMinShare) {
+        const cv::Vec3f bs = B.at<cv::Vec3f>(y, x) - sv;
+        const float m12 = fs.dot(bs), m22 = bs.dot(bs);
+        const float det = n2 * m22 - m12 * m12;
+        if (det > 1e-3f * n2 * m22) {
+          const float r1 = cs.dot(fs), r2 = cs.dot(bs);
+          a = (r1 * m22 - r2 * m12) / det;
+          const float t = (n2 * r2 - m12 * r1) / det;
+          r = cs - a * fs - t * bs;
+        }
+      }
+      if (a < 0.5f && r.dot(r) < kStrandResidual * n2) sub.at<uint8_t>(y, x) = 0;
+    }
+  return out;
+}
+
 cv::Mat addStrandsOverBackdrop(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues& cues) {
   cv::Mat out = mask >= 128;
   if (cues.backdrop.empty() || cues.silhouette.empty() || cues.textured.empty() ||
@@ -422,10 +489,7 @@ cv::Mat addStrandsOverBackdrop(const cv::Mat& bgr, const cv::Mat& mask, const St
                 textured = cues.textured(roi), guess = cues.guess(roi);
   cv::Mat sub = out(roi);  // a view: additions land in `out`
   const cv::Mat hair0 = sub.clone();
-  cv::Mat lut(1, 256, CV_32F);
-  for (int i = 0; i < 256; ++i) lut.at<float>(i) = float(std::pow(i / 255.0, 2.2));
-  cv::Mat lin;
-  cv::LUT(bgr(roi), lut, lin);  // linear light, where colours mix linearly
+  const cv::Mat lin = linearLight(bgr(roi));
   // The hair's colour: the mask's core (its boundary pixels are mixes already).
   cv::Mat core;
   cv::erode(hair0, core,
@@ -935,6 +999,11 @@ SegmentResult segmentHair(const cv::Mat& bgr, const StrokeLabels& labels,
     if (!off_colour.empty())
       cues.not_hair = cues.not_hair.empty() ? off_colour : (cues.not_hair | off_colour);
     mask = addStrandsOverBackdrop(bgr, mask, cues);
+    // Where no face was found (profiles, back views), a veil of strands over the neck or
+    // cheek, less than half hair, and the skin's outline against the backdrop were taken for
+    // hair: what unmixes as mostly skin (and backdrop) is dropped. (In the front views the
+    // lit skin beside the face's locks unmixes so too: harolongo 000 0.79 -> 0.70.)
+    if (!res.face_found) mask = dropSkinMixes(bgr, mask, cues, trimap == cv::GC_FGD);
   }
   // Specks far from the hair are GrabCut noise; hair's own holes stay.
   mask = keepLargeComponents(mask, 0.02);

@@ -101,6 +101,14 @@ struct StrandCues {
 /// 4 px of the guess's hair or the mask, textured or off the figure, and nearer (up to 2x) the
 /// backdrop than the figure's non-hair. Only adds.
 cv::Mat addStrandsOverBackdrop(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues& cues);
+/// The converse, for the mask's pixels over skin: each one within 40 px of enough smooth skin
+/// (15 % of the box; `cues.textured` and `cues.silhouette` tell it) is unmixed into the
+/// hair's colour (the mask's core), the skin's and, where the backdrop is near, the
+/// backdrop's; one whose hair share is under 0.5 and whose colour the mix explains (squared
+/// misfit under 0.1 of |hair - skin|^2) is dropped. `keep` (may be empty): never dropped.
+/// Only removes. (`cues.guess` and `cues.not_hair` are not used.)
+cv::Mat dropSkinMixes(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues& cues,
+                      const cv::Mat& keep);
 
 /// Whether a face can show in a view at this azimuth (degrees): within 90 deg of the front.
 bool faceMayShow(double azimuth_deg);

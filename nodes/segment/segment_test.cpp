@@ -314,6 +314,60 @@ TEST(Segment, StrandsOverTheBackdropAreAddedByTheirCoverage) {
   EXPECT_EQ(cv::countNonZero(addStrandsOverBackdrop(img, mask, cues) & thin), 0);
 }
 
+// A veil of strands over the skin that GrabCut took whole: its pixels less than half hair and
+// the skin between the strands are dropped; the dense hair and strands more than half
+// covering their pixels stay, and so does what the user marked hair.
+TEST(Segment, SkinUnderAVeilOfStrandsIsDropped) {
+  const int W = 200, H = 200;
+  const cv::Vec3b bg(185, 180, 180), hair(40, 55, 80), skin(130, 160, 210);  // BGR
+  auto mix = [](const cv::Vec3b& f, const cv::Vec3b& b, double a) {
+    cv::Vec3b out;
+    for (int c = 0; c < 3; ++c) {  // in linear light, as light mixes
+      const double lf = std::pow(f[c] / 255.0, 2.2), lb = std::pow(b[c] / 255.0, 2.2);
+      out[c] = cv::saturate_cast<uint8_t>(255.0 * std::pow(a * lf + (1 - a) * lb, 1 / 2.2));
+    }
+    return out;
+  };
+  cv::Mat img(H, W, CV_8UC3, cv::Scalar(skin[0], skin[1], skin[2]));
+  img.colRange(0, 20).setTo(cv::Scalar(bg[0], bg[1], bg[2]));
+  cv::Mat dense = cv::Mat::zeros(H, W, CV_8U), veil = dense.clone(), covered = dense.clone(),
+          between = dense.clone();
+  cv::RNG rng(9);
+  for (int y = 20; y < 180; ++y)  // the dense hair, beside the backdrop
+    for (int x = 20; x < 100; ++x) {
+      const int d = rng.uniform(-10, 11);
+      img.at<cv::Vec3b>(y, x) = cv::Vec3b(cv::saturate_cast<uint8_t>(hair[0] + d),
+                                          cv::saturate_cast<uint8_t>(hair[1] + d),
+                                          cv::saturate_cast<uint8_t>(hair[2] + d));
+      dense.at<uint8_t>(y, x) = 255;
+    }
+  for (int y = 80; y < 120; ++y) {     // the veil, skin above and below it within 40 px
+    for (int x = 100; x < 140; ++x) {  // strands 30 % over their pixels, every other column
+      if (x % 2 == 0) img.at<cv::Vec3b>(y, x) = mix(hair, skin, 0.3);
+      veil.at<uint8_t>(y, x) = 255;
+    }
+    for (int x = 140; x < 160; ++x) {  // strands 80 % over theirs, every fourth column
+      const bool strand = x % 4 == 0;
+      if (strand) img.at<cv::Vec3b>(y, x) = mix(hair, skin, 0.8);
+      (strand ? covered : between).at<uint8_t>(y, x) = 255;
+    }
+  }
+  const cv::Mat mask = dense | veil | covered | between;
+  StrandCues cues;
+  cues.backdrop = cv::Mat::zeros(H, W, CV_8U);
+  cues.backdrop.colRange(0, 20).setTo(255);
+  cues.silhouette = ~cues.backdrop;
+  cues.textured = mask.clone();  // the strands' texture: the whole veil started as hair
+  const cv::Mat out = dropSkinMixes(img, mask, cues, cv::Mat());
+  EXPECT_EQ(cv::countNonZero(out & ~mask), 0);  // only removes
+  EXPECT_EQ(cv::countNonZero(out & dense), cv::countNonZero(dense));
+  EXPECT_EQ(cv::countNonZero(out & veil), 0);
+  EXPECT_GT(cv::countNonZero(out & covered), 0.95 * cv::countNonZero(covered));
+  EXPECT_LT(cv::countNonZero(out & between), 0.05 * cv::countNonZero(between));
+  // The user's hair is never dropped.
+  EXPECT_EQ(cv::countNonZero(dropSkinMixes(img, mask, cues, veil) & veil), cv::countNonZero(veil));
+}
+
 TEST(Segment, BrightnessPresets) {
   cv::Mat img(10, 10, CV_8UC3, cv::Scalar(60, 60, 60));
   EXPECT_GT(applyBrightness(img, Brightness::Brighten).at<cv::Vec3b>(0, 0)[0], 60);
@@ -372,11 +426,11 @@ TEST(Segment, SyntheticCaptureAgainstTruth) {
   double worst_strokes = 1, worst_auto = 1, sum_s = 0, sum_a = 0;
   int n = 0;
   std::map<std::string, std::pair<double, double>> per_view;  // view -> (no strokes, strokes)
-  const std::map<std::string, double> kFloorAuto = {{"000", 0.91}, {"045", 0.88}, {"090", 0.93},
-                                                    {"135", 0.96}, {"180", 0.91}, {"225", 0.95},
+  const std::map<std::string, double> kFloorAuto = {{"000", 0.93}, {"045", 0.88}, {"090", 0.93},
+                                                    {"135", 0.96}, {"180", 0.94}, {"225", 0.95},
                                                     {"270", 0.95}, {"315", 0.94}};
-  const std::map<std::string, double> kFloorStrokes = {{"000", 0.92}, {"045", 0.88}, {"090", 0.94},
-                                                       {"135", 0.96}, {"180", 0.91}, {"225", 0.95},
+  const std::map<std::string, double> kFloorStrokes = {{"000", 0.93}, {"045", 0.88}, {"090", 0.95},
+                                                       {"135", 0.96}, {"180", 0.94}, {"225", 0.95},
                                                        {"270", 0.95}, {"315", 0.94}};
   for (const TruthView& tv : truthViews(dir)) {
     const std::string& view = tv.view;
@@ -430,7 +484,7 @@ TEST(Segment, SyntheticCaptureAgainstTruth) {
     EXPECT_GE(iou.first, kFloorAuto.at(view)) << "view " << view << " without strokes";
     EXPECT_GE(iou.second, kFloorStrokes.at(view)) << "view " << view << " with its strokes";
   }
-  EXPECT_GE(sum_a / n, 0.93);
+  EXPECT_GE(sum_a / n, 0.94);
   EXPECT_GE(sum_s / n, 0.94);
 }
 
