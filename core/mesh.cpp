@@ -3,6 +3,7 @@
 #include <OpenMesh/Core/IO/MeshIO.hh>
 
 #include "hairgraph/mesh.h"
+#include "hairgraph/mesh_roots.h"
 
 #include "hairgraph/fs.h"
 #include "hairgraph/node.h"
@@ -154,6 +155,30 @@ void writeMesh(const std::string& path, const TriMesh& mesh) {
     }
     if (!ok) throw Error(path + ": cannot write mesh");
   });
+}
+
+void meshRoots(TriMesh& mesh, std::vector<Eigen::Vector3d>& roots,
+               std::vector<Eigen::Vector3d>& normals) {
+  bool have = mesh.has_vertex_normals();
+  if (have)
+    for (auto v : mesh.vertices())
+      if (!(mesh.normal(v).sqrnorm() > 1e-20)) have = false;
+  if (!have) {
+    mesh.request_face_normals();
+    mesh.request_vertex_normals();
+    mesh.update_normals();
+  }
+  roots.clear();
+  normals.clear();
+  roots.reserve(mesh.n_vertices());
+  normals.reserve(mesh.n_vertices());
+  for (auto v : mesh.vertices()) {
+    const auto& p = mesh.point(v);
+    const auto& n = mesh.normal(v);
+    roots.emplace_back(p[0], p[1], p[2]);
+    const Eigen::Vector3d nn(n[0], n[1], n[2]);
+    normals.push_back(nn.norm() > 0 ? nn.normalized() : Eigen::Vector3d(0, 1, 0));
+  }
 }
 
 }  // namespace hairgraph

@@ -2,6 +2,7 @@
 #include "hairgraph/paths.h"
 
 #include "hairgraph/mesh.h"
+#include "hairgraph/mesh_roots.h"
 
 #include "hairgraph/node.h"
 #include "test_util.h"
@@ -109,4 +110,34 @@ TEST(Mesh, RereadFileGivesItsCurrentMesh) {
   EXPECT_EQ(c.point(TriMesh::VertexHandle(1)), TriMesh::Point(2, 0, 0));
   std::filesystem::remove(path);
   EXPECT_THROW(readMesh(path), Error);
+}
+
+// A growth mesh built in code carries no normals: the roots keep the vertex order and get the
+// faces' outward unit normals (an octahedron's vertex normals point along its axes); a vertex
+// without faces gets +Y.
+TEST(MeshRoots, VertexOrderAndUnitNormalsComputedWhenAbsent) {
+  TriMesh m;
+  const TriMesh::Point p[6] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+  TriMesh::VertexHandle v[7];
+  for (int k = 0; k < 6; ++k) v[k] = m.add_vertex(p[k] * 2.0 + TriMesh::Point(3, 4, 5));
+  v[6] = m.add_vertex(TriMesh::Point(9, 9, 9));
+  const int f[8][3] = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4},
+                       {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
+  for (const auto& t : f) m.add_face(v[t[0]], v[t[1]], v[t[2]]);
+  std::vector<Eigen::Vector3d> roots, normals;
+  meshRoots(m, roots, normals);
+  ASSERT_EQ(roots.size(), 7u);
+  ASSERT_EQ(normals.size(), 7u);
+  for (int k = 0; k < 6; ++k) {
+    const Eigen::Vector3d axis(p[k][0], p[k][1], p[k][2]);
+    EXPECT_NEAR((roots[k] - (2 * axis + Eigen::Vector3d(3, 4, 5))).norm(), 0, 1e-12) << k;
+    EXPECT_NEAR(normals[k].dot(axis), 1.0, 1e-9) << k;
+  }
+  EXPECT_EQ(normals[6], Eigen::Vector3d(0, 1, 0));
+  // Normals already on the mesh, all non-zero, are kept as they are (only made unit length).
+  m.set_normal(v[0], TriMesh::Normal(0, 0, 3));
+  m.set_normal(v[6], TriMesh::Normal(0, 0, -2));
+  meshRoots(m, roots, normals);
+  EXPECT_NEAR(normals[0].z(), 1.0, 1e-12);
+  EXPECT_NEAR(normals[6].z(), -1.0, 1e-12);
 }

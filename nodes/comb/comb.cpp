@@ -49,26 +49,4 @@ Strands combStrands(const std::vector<Eigen::Vector3d>& roots,
   return out;
 }
 
-void combRootsFromMesh(TriMesh& mesh, std::vector<Eigen::Vector3d>& roots,
-                       std::vector<Eigen::Vector3d>& normals) {
-  bool have = mesh.has_vertex_normals();
-  if (have)
-    for (auto v : mesh.vertices())
-      if (!(mesh.normal(v).sqrnorm() > 1e-20)) have = false;
-  if (!have) {
-    mesh.request_face_normals();
-    mesh.request_vertex_normals();
-    mesh.update_normals();
-  }
-  roots.clear();
-  normals.clear();
-  for (auto v : mesh.vertices()) {
-    const auto& p = mesh.point(v);
-    const auto& n = mesh.normal(v);
-    roots.emplace_back(p[0], p[1], p[2]);
-    const Eigen::Vector3d nn(n[0], n[1], n[2]);
-    normals.push_back(nn.norm() > 0 ? nn.normalized() : Eigen::Vector3d(0, 1, 0));
-  }
-}
-
 }  // namespace hairgraph

@@ -6,7 +6,6 @@
 #include <vector>
 
 #include "hairgraph/grid.h"
-#include "hairgraph/mesh.h"
 #include "hairgraph/strands.h"
 
 namespace hairgraph {
@@ -30,10 +29,5 @@ struct CombStats {
 Strands combStrands(const std::vector<Eigen::Vector3d>& roots,
                     const std::vector<Eigen::Vector3d>& normals, const CombParams& p,
                     const GridSet* hull = nullptr, CombStats* stats = nullptr);
-
-/// Roots and unit normals of a mesh's vertices, in vertex order (normals computed when the
-/// file had none).
-void combRootsFromMesh(TriMesh& mesh, std::vector<Eigen::Vector3d>& roots,
-                       std::vector<Eigen::Vector3d>& normals);
 
 }  // namespace hairgraph

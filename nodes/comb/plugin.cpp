@@ -6,6 +6,7 @@
 #include "hairgraph/fs.h"
 #include "hairgraph/grid.h"
 #include "hairgraph/mesh.h"
+#include "hairgraph/mesh_roots.h"
 #include "hairgraph/node.h"
 #include "hairgraph/pose.h"
 #include "hairgraph/spec.h"
@@ -52,7 +53,7 @@ void run(NodeContext& ctx) {
 
   TriMesh mesh = readMesh(ctx.input("growth"));
   std::vector<Eigen::Vector3d> roots, normals;
-  combRootsFromMesh(mesh, roots, normals);
+  meshRoots(mesh, roots, normals);
   GridSet hull;
   const bool have_hull = ctx.hasInput("grid");
   if (have_hull) hull = readGrids(ctx.input("grid"));

@@ -9,6 +9,7 @@
 
 #include "hairgraph/grid.h"
 #include "hairgraph/mesh.h"
+#include "hairgraph/mesh_roots.h"
 #include "hairgraph/node.h"
 #include "hairgraph/spec.h"
 #include "hairgraph/strands.h"
@@ -115,7 +116,7 @@ void run(NodeContext& ctx) {
                          }
                        });
   std::vector<Eigen::Vector3d> roots, normals;
-  rootsFromMesh(mesh, roots, normals);
+  meshRoots(mesh, roots, normals);
   ctx.progress(0.1, "tracing " + std::to_string(roots.size()) + " strands");
 
   const OrientationField field(grids, tp.depth_max > 0);

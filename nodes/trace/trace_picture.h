@@ -6,7 +6,6 @@
 #include <string>
 #include <vector>
 
-#include "hairgraph/mesh.h"
 #include "hairgraph/strands.h"
 
 namespace hairgraph {
@@ -15,10 +14,5 @@ namespace hairgraph {
 /// subject's left), strands coloured by index and drawn far to near, roots as dots.
 void writeStrandPictures(const std::string& prefix, const Strands& strands,
                          const std::vector<Eigen::Vector3d>* roots = nullptr, int height = 800);
-
-/// Vertex positions and unit vertex normals of a growth mesh, in vertex order (normals are
-/// computed from the faces when the mesh carries none).
-void rootsFromMesh(TriMesh& mesh, std::vector<Eigen::Vector3d>& roots,
-                   std::vector<Eigen::Vector3d>& normals);
 
 }  // namespace hairgraph

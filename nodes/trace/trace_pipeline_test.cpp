@@ -5,6 +5,7 @@
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #include "diffuse.h"
 #include "eval.h"
+#include "hairgraph/mesh_roots.h"
 #include "hairgraph/paths.h"
 #include "hull.h"
 #include "orient3d.h"
@@ -153,7 +154,7 @@ TEST(TracePipeline, SyntheticBobThroughTheVolumeChain) {
     g.scalars["inside_head"].assign(d.inside_head.begin(), d.inside_head.end());
     const OrientationField field(g);
     std::vector<Vector3d> roots, normals;
-    rootsFromMesh(growth, roots, normals);
+    meshRoots(growth, roots, normals);
 
     TraceParams tp;
     TraceStats st;
