@@ -412,6 +412,62 @@ cv::Mat linearLight(const cv::Mat& bgr) {
   return lin;
 }
 
+namespace detail {
+
+/// The colours a pixel near the hair mixes: the hair's (the mean over the mask's core: its
+/// boundary pixels are mixes already) and, around each pixel, the backdrop's and the
+/// figure's smooth non-hair's (skin, clothes), with their shares of the neighbourhood.
+struct MixColours {
+  cv::Vec3f hair;
+  cv::Mat backdrop, skin, have_backdrop, have_skin;
+};
+
+/// False when the mask's core is too small to give the hair's colour.
+bool mixColours(const cv::Mat& lin, const cv::Mat& hair0, const cv::Mat& silhouette,
+                const cv::Mat& textured, const cv::Mat& backdrop, MixColours& mc) {
+  cv::Mat core;
+  cv::erode(hair0, core,
+            cv::getStructuringElement(cv::MORPH_ELLIPSE,
+                                      cv::Size(2 * kCoverageCore + 1, 2 * kCoverageCore + 1)));
+  if (cv::countNonZero(core) < 200) return false;
+  const cv::Scalar hair_mean = cv::mean(lin, core);
+  mc.hair = {float(hair_mean[0]), float(hair_mean[1]), float(hair_mean[2])};
+  const cv::Mat skin = silhouette & ~textured & ~hair0 & ~backdrop;
+  cv::Mat wb, ws;
+  backdrop.convertTo(wb, CV_32F, 1.0 / 255);
+  skin.convertTo(ws, CV_32F, 1.0 / 255);
+  mc.backdrop = weightedMean(lin, wb, kStrandRadius, mc.have_backdrop);
+  mc.skin = weightedMean(lin, ws, kStrandRadius, mc.have_skin);
+  return true;
+}
+
+/// The hair's share a of colour c, by least squares c - p = a (hair - p) [+ t (q - p)]: p the
+/// colour behind the hair, q a third colour of the mix when `use_q`. False when hair and p
+/// are too alike to tell; `r2` is the residual's squared length, `n2` |hair - p|^2.
+bool hairShare(const cv::Vec3f& c, const cv::Vec3f& hair, const cv::Vec3f& p, const cv::Vec3f& q,
+               bool use_q, float& a, float& r2, float& n2) {
+  const cv::Vec3f fp = hair - p, cp = c - p;
+  n2 = fp.dot(fp);
+  if (n2 < kCoverageMinContrast) return false;
+  a = cp.dot(fp) / n2;
+  cv::Vec3f r = cp - a * fp;
+  if (use_q) {
+    const cv::Vec3f qp = q - p;
+    const float m12 = fp.dot(qp), m22 = qp.dot(qp);
+    const float det = n2 * m22 - m12 * m12;
+    if (det > 1e-3f * n2 * m22) {
+      const float b1 = cp.dot(fp), b2 = cp.dot(qp);
+      a = (b1 * m22 - b2 * m12) / det;
+      const float t = (n2 * b2 - m12 * b1) / det;
+      r = cp - a * fp - t * qp;
+    }
+  }
+  r2 = r.dot(r);
+  return true;
+}
+
+}  // namespace detail
+
 cv::Mat dropSkinMixes(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues& cues,
                       const cv::Mat& keep) {
   cv::Mat out = mask >= 128;
@@ -426,43 +482,21 @@ cv::Mat dropSkinMixes(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues&
   cv::Mat sub = out(roi);  // a view: the drops land in `out`
   const cv::Mat hair0 = sub.clone(), backdrop = cues.backdrop(roi);
   const cv::Mat lin = linearLight(bgr(roi));
-  cv::Mat core;
-  cv::erode(hair0, core,
-            cv::getStructuringElement(cv::MORPH_ELLIPSE,
-                                      cv::Size(2 * kCoverageCore + 1, 2 * kCoverageCore + 1)));
-  if (cv::countNonZero(core) < 200) return out;
-  const cv::Scalar hair_mean = cv::mean(lin, core);
-  const cv::Vec3f F = {float(hair_mean[0]), float(hair_mean[1]), float(hair_mean[2])};
-  const cv::Mat skin = cues.silhouette(roi) & ~cues.textured(roi) & ~hair0 & ~backdrop;
-  cv::Mat wb, ws, have_b, have_s;
-  backdrop.convertTo(wb, CV_32F, 1.0 / 255);
-  skin.convertTo(ws, CV_32F, 1.0 / 255);
-  const cv::Mat B = weightedMean(lin, wb, kStrandRadius, have_b);
-  const cv::Mat S = weightedMean(lin, ws, kStrandRadius, have_s);
+  detail::MixColours mc;
+  if (!detail::mixColours(lin, hair0, cues.silhouette(roi), cues.textured(roi), backdrop, mc))
+    return out;
   const cv::Mat kept = keep.empty() ? cv::Mat::zeros(sub.size(), CV_8U) : cv::Mat(keep(roi));
   for (int y = 0; y < sub.rows; ++y)
     for (int x = 0; x < sub.cols; ++x) {
       if (!hair0.at<uint8_t>(y, x) || kept.at<uint8_t>(y, x)) continue;
-      if (have_s.at<float>(y, x) < kSkinMinShare) continue;
-      const cv::Vec3f sv = S.at<cv::Vec3f>(y, x);
-      const cv::Vec3f fs = F - sv, cs = lin.at<cv::Vec3f>(y, x) - sv;
-      const float n2 = fs.dot(fs);
-      if (n2 < kCoverageMinContrast) continue;  // hair and skin alike: no telling
-      // c - s = a (F - s) [+ t (B - s)], least squares: a is the hair's share of the pixel.
-      float a = cs.dot(fs) / n2;
-      cv::Vec3f r = cs - a * fs;
-      if (have_b.at<float>(y, x) >= kStrandMinShare) {
-        const cv::Vec3f bs = B.at<cv::Vec3f>(y, x) - sv;
-        const float m12 = fs.dot(bs), m22 = bs.dot(bs);
-        const float det = n2 * m22 - m12 * m12;
-        if (det > 1e-3f * n2 * m22) {
-          const float r1 = cs.dot(fs), r2 = cs.dot(bs);
-          a = (r1 * m22 - r2 * m12) / det;
-          const float t = (n2 * r2 - m12 * r1) / det;
-          r = cs - a * fs - t * bs;
-        }
-      }
-      if (a < 0.5f && r.dot(r) < kStrandResidual * n2) sub.at<uint8_t>(y, x) = 0;
+      if (mc.have_skin.at<float>(y, x) < kSkinMinShare) continue;
+      // Skin behind the strands, the backdrop as the mix's third colour where there is some.
+      float a, r2, n2;
+      if (!detail::hairShare(lin.at<cv::Vec3f>(y, x), mc.hair, mc.skin.at<cv::Vec3f>(y, x),
+                             mc.backdrop.at<cv::Vec3f>(y, x),
+                             mc.have_backdrop.at<float>(y, x) >= kStrandMinShare, a, r2, n2))
+        continue;  // hair and skin alike: no telling
+      if (a < 0.5f && r2 < kStrandResidual * n2) sub.at<uint8_t>(y, x) = 0;
     }
   return out;
 }
@@ -490,22 +524,10 @@ cv::Mat addStrandsOverBackdrop(const cv::Mat& bgr, const cv::Mat& mask, const St
   cv::Mat sub = out(roi);  // a view: additions land in `out`
   const cv::Mat hair0 = sub.clone();
   const cv::Mat lin = linearLight(bgr(roi));
-  // The hair's colour: the mask's core (its boundary pixels are mixes already).
-  cv::Mat core;
-  cv::erode(hair0, core,
-            cv::getStructuringElement(cv::MORPH_ELLIPSE,
-                                      cv::Size(2 * kCoverageCore + 1, 2 * kCoverageCore + 1)));
-  if (cv::countNonZero(core) < 200) return out;
-  const cv::Scalar hair_mean = cv::mean(lin, core);
-  const cv::Vec3f F = {float(hair_mean[0]), float(hair_mean[1]), float(hair_mean[2])};
-  // What else lies behind or beside the hair: smooth parts of the figure off the mask (skin,
-  // clothes), the third colour of the mix.
-  const cv::Mat skin = sil & ~textured & ~hair0 & ~backdrop;
-  cv::Mat wb, ws, have_b, have_s;
-  backdrop.convertTo(wb, CV_32F, 1.0 / 255);
-  skin.convertTo(ws, CV_32F, 1.0 / 255);
-  const cv::Mat B = weightedMean(lin, wb, kStrandRadius, have_b);
-  const cv::Mat S = weightedMean(lin, ws, kStrandRadius, have_s);
+  // The third colour of the mix is what else lies behind or beside the hair: smooth parts of
+  // the figure off the mask (skin, clothes).
+  detail::MixColours mc;
+  if (!detail::mixColours(lin, hair0, sil, textured, backdrop, mc)) return out;
   // Candidates: near the guess's hair or the mask, textured (or off the figure), not where
   // the user said not hair, and nearer the backdrop than to the figure's non-hair (a smooth
   // cheek beside a lock is in the lock's shadow, darker, and near the hair's colour).
@@ -518,27 +540,14 @@ cv::Mat addStrandsOverBackdrop(const cv::Mat& bgr, const cv::Mat& mask, const St
   for (int y = 0; y < sub.rows; ++y)
     for (int x = 0; x < sub.cols; ++x) {
       if (hair0.at<uint8_t>(y, x) || !allowed.at<uint8_t>(y, x)) continue;
-      if (have_b.at<float>(y, x) < kStrandMinShare) continue;
+      if (mc.have_backdrop.at<float>(y, x) < kStrandMinShare) continue;
       if (d_backdrop.at<float>(y, x) >= kStrandDistRatio * d_non_hair.at<float>(y, x)) continue;
-      const cv::Vec3f b = B.at<cv::Vec3f>(y, x);
-      const cv::Vec3f fb = F - b, cb = lin.at<cv::Vec3f>(y, x) - b;
-      const float n2 = fb.dot(fb);
-      if (n2 < kCoverageMinContrast) continue;  // hair and background alike: no telling
-      // c - b = a (F - b) [+ t (S - b)], least squares: a is the hair's share of the pixel.
-      float a = cb.dot(fb) / n2;
-      cv::Vec3f r = cb - a * fb;
-      if (have_s.at<float>(y, x) >= kStrandMinShare) {
-        const cv::Vec3f sb = S.at<cv::Vec3f>(y, x) - b;
-        const float m12 = fb.dot(sb), m22 = sb.dot(sb);
-        const float det = n2 * m22 - m12 * m12;
-        if (det > 1e-3f * n2 * m22) {
-          const float r1 = cb.dot(fb), r2 = cb.dot(sb);
-          a = (r1 * m22 - r2 * m12) / det;
-          const float t = (n2 * r2 - m12 * r1) / det;
-          r = cb - a * fb - t * sb;
-        }
-      }
-      if (a >= 0.5f && r.dot(r) < kStrandResidual * n2) sub.at<uint8_t>(y, x) = 255;
+      float a, r2, n2;
+      if (!detail::hairShare(lin.at<cv::Vec3f>(y, x), mc.hair, mc.backdrop.at<cv::Vec3f>(y, x),
+                             mc.skin.at<cv::Vec3f>(y, x),
+                             mc.have_skin.at<float>(y, x) >= kStrandMinShare, a, r2, n2))
+        continue;  // hair and background alike: no telling
+      if (a >= 0.5f && r2 < kStrandResidual * n2) sub.at<uint8_t>(y, x) = 255;
     }
   return out;
 }
