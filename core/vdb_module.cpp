@@ -72,6 +72,28 @@ void fillDense(const GridT& grid, const GridFrame& f, const openvdb::Coord& off,
   }
 }
 
+// fillDense's inverse: the dense values in frame order as a grid whose zero voxels stay
+// background (the checksum's convention).
+template <class GridT, class DenseT, class Conv>
+openvdb::GridBase::Ptr sparseGrid(const GridFrame& f, const openvdb::math::Transform& xform,
+                                  const std::string& name, const std::vector<DenseT>& vals,
+                                  Conv conv) {
+  using Value = typename GridT::ValueType;
+  const Value zero(0.f);
+  auto g = GridT::create(zero);
+  g->setName(name);
+  g->setTransform(xform.copy());
+  auto acc = g->getAccessor();
+  for (int k = 0; k < f.nz; ++k)
+    for (int j = 0; j < f.ny; ++j)
+      for (int i = 0; i < f.nx; ++i) {
+        const Value v = conv(vals[f.index(i, j, k)]);
+        if (v != zero) acc.setValue(openvdb::Coord(i, j, k), v);
+      }
+  putDims(*g, f);
+  return g;
+}
+
 // Content checksum of the dense arrays as a reader will see them (zeros are background,
 // so -0 reads back as +0). OpenVDB does not notice every truncation of a file; the checksum
 // stored in the file metadata does.
@@ -243,19 +265,8 @@ void writeVdb(const std::string& path, const GridSet& grids) {
     if (vals.size() != f.size())
       throw Error(path + ": float grid '" + name + "' has " + std::to_string(vals.size()) +
                   " values, frame needs " + std::to_string(f.size()));
-    build.push_back([&f, &xform, &name = name, &vals = vals]() -> openvdb::GridBase::Ptr {
-      auto g = openvdb::FloatGrid::create(0.f);
-      g->setName(name);
-      g->setTransform(xform->copy());
-      auto acc = g->getAccessor();
-      for (int k = 0; k < f.nz; ++k)
-        for (int j = 0; j < f.ny; ++j)
-          for (int i = 0; i < f.nx; ++i) {
-            const float v = vals[f.index(i, j, k)];
-            if (v != 0.f) acc.setValue(openvdb::Coord(i, j, k), v);
-          }
-      putDims(*g, f);
-      return g;
+    build.push_back([&f, &xform, &name = name, &vals = vals] {
+      return sparseGrid<openvdb::FloatGrid>(f, *xform, name, vals, [](float v) { return v; });
     });
   }
   for (const auto& [name, vals] : grids.vectors) {
@@ -263,20 +274,10 @@ void writeVdb(const std::string& path, const GridSet& grids) {
       throw Error(path + ": vector grid '" + name + "' has " + std::to_string(vals.size()) +
                   " values, frame needs " + std::to_string(f.size()));
     if (grids.scalars.count(name)) throw Error(path + ": grid name '" + name + "' used twice");
-    build.push_back([&f, &xform, &name = name, &vals = vals]() -> openvdb::GridBase::Ptr {
-      auto g = openvdb::Vec3fGrid::create(openvdb::Vec3f(0.f));
-      g->setName(name);
-      g->setTransform(xform->copy());
-      auto acc = g->getAccessor();
-      for (int k = 0; k < f.nz; ++k)
-        for (int j = 0; j < f.ny; ++j)
-          for (int i = 0; i < f.nx; ++i) {
-            const Eigen::Vector3f& v = vals[f.index(i, j, k)];
-            if (!v.isZero(0))
-              acc.setValue(openvdb::Coord(i, j, k), openvdb::Vec3f(v.x(), v.y(), v.z()));
-          }
-      putDims(*g, f);
-      return g;
+    build.push_back([&f, &xform, &name = name, &vals = vals] {
+      return sparseGrid<openvdb::Vec3fGrid>(f, *xform, name, vals, [](const Eigen::Vector3f& v) {
+        return openvdb::Vec3f(v.x(), v.y(), v.z());
+      });
     });
   }
   if (build.empty()) throw Error(path + ": grid set holds no grids");
