@@ -254,20 +254,28 @@ TEST(Segment, OffHairColourFollowsTheStrokes) {
   EXPECT_EQ(cv::countNonZero(offHairColour(img, hair_strokes, dab, all)), 0);
 }
 
+namespace {
+
+// The unmixing tests' colours (BGR) and a pixel a share `a` covered by colour f over b, mixed in
+// linear light as light mixes.
+const cv::Vec3b kMixBackdrop(185, 180, 180), kMixHair(40, 55, 80), kMixSkin(130, 160, 210);
+cv::Vec3b mix(const cv::Vec3b& f, const cv::Vec3b& b, double a) {
+  cv::Vec3b out;
+  for (int c = 0; c < 3; ++c) {
+    const double lf = std::pow(f[c] / 255.0, 2.2), lb = std::pow(b[c] / 255.0, 2.2);
+    out[c] = cv::saturate_cast<uint8_t>(255.0 * std::pow(a * lf + (1 - a) * lb, 1 / 2.2));
+  }
+  return out;
+}
+
+}  // namespace
+
 // Sparse strands over the plain background: a pixel at least half covered by hair (the
 // truth's rule) is added, one less covered is not, and neither is the edge of smooth skin
 // against the backdrop (a mix of two colours, neither of them the hair's).
 TEST(Segment, StrandsOverTheBackdropAreAddedByTheirCoverage) {
   const int W = 200, H = 200;
-  const cv::Vec3b bg(185, 180, 180), hair(40, 55, 80), skin(130, 160, 210);  // BGR
-  auto mix = [](const cv::Vec3b& f, const cv::Vec3b& b, double a) {
-    cv::Vec3b out;
-    for (int c = 0; c < 3; ++c) {  // in linear light, as light mixes
-      const double lf = std::pow(f[c] / 255.0, 2.2), lb = std::pow(b[c] / 255.0, 2.2);
-      out[c] = cv::saturate_cast<uint8_t>(255.0 * std::pow(a * lf + (1 - a) * lb, 1 / 2.2));
-    }
-    return out;
-  };
+  const cv::Vec3b bg = kMixBackdrop, hair = kMixHair, skin = kMixSkin;
   cv::Mat img(H, W, CV_8UC3, cv::Scalar(bg[0], bg[1], bg[2]));
   cv::Mat mask = cv::Mat::zeros(H, W, CV_8U), dense = mask.clone(), thin = mask.clone(),
           sparse = mask.clone(), skin_disc = mask.clone();
@@ -319,15 +327,7 @@ TEST(Segment, StrandsOverTheBackdropAreAddedByTheirCoverage) {
 // covering their pixels stay, and so does what the user marked hair.
 TEST(Segment, SkinUnderAVeilOfStrandsIsDropped) {
   const int W = 200, H = 200;
-  const cv::Vec3b bg(185, 180, 180), hair(40, 55, 80), skin(130, 160, 210);  // BGR
-  auto mix = [](const cv::Vec3b& f, const cv::Vec3b& b, double a) {
-    cv::Vec3b out;
-    for (int c = 0; c < 3; ++c) {  // in linear light, as light mixes
-      const double lf = std::pow(f[c] / 255.0, 2.2), lb = std::pow(b[c] / 255.0, 2.2);
-      out[c] = cv::saturate_cast<uint8_t>(255.0 * std::pow(a * lf + (1 - a) * lb, 1 / 2.2));
-    }
-    return out;
-  };
+  const cv::Vec3b bg = kMixBackdrop, hair = kMixHair, skin = kMixSkin;
   cv::Mat img(H, W, CV_8UC3, cv::Scalar(skin[0], skin[1], skin[2]));
   img.colRange(0, 20).setTo(cv::Scalar(bg[0], bg[1], bg[2]));
   cv::Mat dense = cv::Mat::zeros(H, W, CV_8U), veil = dense.clone(), covered = dense.clone(),
