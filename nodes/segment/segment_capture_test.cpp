@@ -52,6 +52,17 @@ std::vector<RenderedView> renderViews(const std::string& style,
   return views;
 }
 
+// A mask against the truth: IoU, and the hair missed and the extra hair as shares of the true
+// hair's area.
+struct MaskErrors {
+  double iou, missed, extra;
+};
+MaskErrors maskErrors(const cv::Mat& mask, const cv::Mat& truth) {
+  const double hair = cv::countNonZero(truth);
+  return {maskIoU(mask, truth), cv::countNonZero(truth & ~mask) / hair,
+          cv::countNonZero(mask & ~truth) / hair};
+}
+
 }  // namespace
 
 // The profiles of curly hair: the face (no frontal face to detect) is textured by the skin's
@@ -69,9 +80,8 @@ TEST(SegmentCapture, CurlyProfileFaceIsNotHair) {
     SegmentOptions opt;
     opt.view = name;
     const cv::Mat mask = segmentHair(v.photo, labels, opt).mask;
-    const double hair = cv::countNonZero(v.truth);
-    const double extra = cv::countNonZero(mask & ~v.truth) / hair;
-    const double iou = maskIoU(mask, v.truth);
+    const MaskErrors e = maskErrors(mask, v.truth);
+    const double extra = e.extra, iou = e.iou;
     std::cout << name << ": IoU " << iou << ", extra " << 100 * extra << " % of the true hair\n";
     EXPECT_LT(extra, 0.06) << name;
     EXPECT_GE(iou, 0.87) << name;
@@ -93,9 +103,8 @@ TEST(SegmentCapture, LongFrontNeckAndChestAreNotHair) {
     opt.view = name;
     const SegmentResult res = segmentHair(v.photo, StrokeLabels{}, opt);
     ASSERT_TRUE(res.face_found) << name;
-    const double hair = cv::countNonZero(v.truth);
-    const double extra = cv::countNonZero(res.mask & ~v.truth) / hair;
-    const double iou = maskIoU(res.mask, v.truth);
+    const MaskErrors e = maskErrors(res.mask, v.truth);
+    const double extra = e.extra, iou = e.iou;
     std::cout << name << ": IoU " << iou << ", extra " << 100 * extra << " % of the true hair\n";
     EXPECT_LT(extra, i == 0 ? 0.20 : 0.10) << name;
     EXPECT_GE(iou, i == 0 ? 0.80 : 0.87) << name;
@@ -115,9 +124,8 @@ TEST(SegmentCapture, WavyBackShirtIsNotHair) {
   opt.view = "180";
   opt.find_face = false;  // as the node runs it: no face can show behind the head
   const cv::Mat mask = segmentHair(v.photo, StrokeLabels{}, opt).mask;
-  const double hair = cv::countNonZero(v.truth);
-  const double extra = cv::countNonZero(mask & ~v.truth) / hair;
-  const double iou = maskIoU(mask, v.truth);
+  const MaskErrors e = maskErrors(mask, v.truth);
+  const double extra = e.extra, iou = e.iou;
   std::cout << "180: IoU " << iou << ", extra " << 100 * extra << " % of the true hair\n";
   EXPECT_LT(extra, 0.08);
   EXPECT_GE(iou, 0.82);
@@ -136,10 +144,8 @@ TEST(SegmentCapture, WavyFrontStrandsOverTheBackdropAreHair) {
     SegmentOptions opt;
     opt.view = name;
     const cv::Mat mask = segmentHair(v.photo, StrokeLabels{}, opt).mask;
-    const double hair = cv::countNonZero(v.truth);
-    const double missed = cv::countNonZero(v.truth & ~mask) / hair;
-    const double extra = cv::countNonZero(mask & ~v.truth) / hair;
-    const double iou = maskIoU(mask, v.truth);
+    const MaskErrors e = maskErrors(mask, v.truth);
+    const double missed = e.missed, extra = e.extra, iou = e.iou;
     std::cout << name << ": IoU " << iou << ", missed " << 100 * missed << " %, extra "
               << 100 * extra << " % of the true hair\n";
     EXPECT_LT(missed, 0.13) << name;
