@@ -18,6 +18,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 #include <map>
 
 using namespace hairgraph;
@@ -146,4 +147,27 @@ TEST(FbxPlugin, WritesTheGrowthMeshAndTheHead) {
   alone.setInput("growth", dir.file("growth.obj"));
   d->run(alone);
   EXPECT_EQ(readFbx(alone.output("fbx")).meshes.size(), 1u);
+}
+
+// A damaged mesh on either input is an error naming its file, and no .fbx is written.
+TEST(FbxPlugin, ADamagedMeshIsAnErrorNamingItAndWritesNothing) {
+  const NodeDescriptor* d = loadPlugin("fbx");
+  ASSERT_NE(d, nullptr) << dlerror();
+  TempDir dir;
+  writeMesh(dir.file("growth.obj"), scalpPatch());
+  std::ofstream(dir.file("broken.ply")) << "ply\nformat binary_little_endian 1.0\nelement vertex "
+                                           "1000\nproperty float x\nend_header\n\x01\x02";
+  for (const char* port : {"growth", "head"}) {
+    SCOPED_TRACE(port);
+    TestNodeContext ctx(d->spec(), dir.path / port, "fbx");
+    ctx.setInput("growth", dir.file(std::string(port) == "growth" ? "broken.ply" : "growth.obj"));
+    if (std::string(port) == "head") ctx.setInput("head", dir.file("broken.ply"));
+    try {
+      d->run(ctx);
+      ADD_FAILURE() << "a damaged mesh was accepted";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("broken.ply"), std::string::npos) << e.what();
+    }
+    EXPECT_FALSE(fs::exists(ctx.output("fbx")));
+  }
 }
