@@ -14,9 +14,12 @@
 #include <cctype>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <fstream>
 #include <memory>
 #include <mutex>
+#include <sstream>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -55,6 +58,158 @@ bool normalsLookSet(const TriMesh& m) {
   return true;
 }
 
+// OpenMesh's PLY reader spins forever on a header cut off before "end_header", and trusts
+// the header's element counts: check the header, and that the body can hold what it
+// declares, before OpenMesh sees the file.
+void checkPlyHeader(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  in.seekg(0, std::ios::end);
+  const auto file_size = static_cast<unsigned long long>(in.tellg());
+  in.seekg(0);
+  auto bad = [&](const std::string& what) { return Error(path + ": PLY " + what); };
+  std::string line;
+  auto next = [&]() {
+    if (!std::getline(in, line)) return false;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    return true;
+  };
+  if (!next() || line != "ply") throw bad("file does not start with 'ply'");
+  bool binary = false, have_format = false, have_vertex = false, ended = false;
+  // Per element: its count, the fewest body bytes one of it takes, which properties are lists.
+  struct Element {
+    std::string name;
+    unsigned long long count = 0;
+    unsigned bytes = 0;
+    std::vector<bool> lists;
+  };
+  std::vector<Element> elements;
+  auto typeSize = [&](const std::string& t) -> unsigned {
+    static const std::pair<const char*, unsigned> kTypes[] = {
+        {"char", 1},  {"uchar", 1},   {"int8", 1},   {"uint8", 1},  {"short", 2}, {"ushort", 2},
+        {"int16", 2}, {"uint16", 2},  {"int", 4},    {"uint", 4},   {"int32", 4}, {"uint32", 4},
+        {"float", 4}, {"float32", 4}, {"double", 8}, {"float64", 8}};
+    for (const auto& [name, size] : kTypes)
+      if (t == name) return size;
+    throw bad("header has an unknown property type '" + t + "'");
+  };
+  while (!ended && next()) {
+    std::istringstream ls(line);
+    std::string key;
+    ls >> key;
+    if (key == "end_header") {
+      ended = true;
+    } else if (key == "format") {
+      std::string f;
+      ls >> f;
+      if (f == "binary_little_endian" || f == "binary_big_endian")
+        binary = true;
+      else if (f != "ascii")
+        throw bad("header has an unknown format '" + f + "'");
+      have_format = true;
+    } else if (key == "element") {
+      std::string name, count;
+      ls >> name >> count;
+      if (count.empty() || count.size() > 12 ||
+          count.find_first_not_of("0123456789") != std::string::npos)
+        throw bad("header's element '" + name + "' has no valid count");
+      elements.push_back({name, std::stoull(count), 0, {}});
+      have_vertex = have_vertex || name == "vertex";
+    } else if (key == "property") {
+      if (elements.empty()) throw bad("header has a property before any element");
+      std::string type;
+      ls >> type;
+      unsigned size = 0;
+      elements.back().lists.push_back(type == "list");
+      if (type == "list") {
+        std::string count_type, item_type;
+        ls >> count_type >> item_type;
+        size = typeSize(count_type);
+        typeSize(item_type);
+      } else {
+        size = typeSize(type);
+      }
+      // An ASCII value takes at least a digit and a separator.
+      elements.back().bytes += binary ? size : 2;
+    } else if (key != "comment" && key != "obj_info" && !key.empty()) {
+      throw bad("header has an unknown line '" + line + "'");
+    }
+  }
+  if (!ended) throw bad("header has no end_header (the file is cut off or not a PLY)");
+  if (!have_format) throw bad("header has no format line");
+  if (!have_vertex) throw bad("header has no vertex element");
+  const auto header = static_cast<unsigned long long>(in.tellg());
+  unsigned long long need = 0;
+  for (const auto& e : elements) need += e.count * e.bytes;
+  if (need > file_size - header)
+    throw bad("body has " + std::to_string(file_size - header) + " bytes, fewer than the " +
+              std::to_string(need) + " its header's elements need (the file is cut off)");
+  if (binary) return;
+  // ASCII: OpenMesh takes a body cut inside its last element for a smaller mesh.
+  std::string token;
+  for (const auto& e : elements)
+    for (unsigned long long i = 0; i < e.count; ++i)
+      for (const bool list : e.lists) {
+        unsigned long long items = 0;
+        bool whole = bool(in >> token);
+        if (whole && list) {
+          items = std::strtoull(token.c_str(), nullptr, 10);
+          for (unsigned long long j = 0; whole && j < items; ++j) whole = bool(in >> token);
+        }
+        if (!whole)
+          throw bad("body has " + std::to_string(i) + " whole " + e.name + " elements of its " +
+                    std::to_string(e.count) + " (the file is cut off)");
+      }
+}
+
+// OpenMesh's OFF reader takes a file cut inside its face list for a smaller mesh: check
+// that the (ASCII) body holds the vertices and faces its header counts.
+void checkOffBody(const std::string& path) {
+  std::ifstream in(path);
+  auto bad = [&](const std::string& what) { return Error(path + ": OFF " + what); };
+  std::string line;
+  // Data lines, without comments and blank lines.
+  auto next = [&](std::istringstream& ls) {
+    while (std::getline(in, line)) {
+      const size_t hash = line.find('#');
+      if (hash != std::string::npos) line.erase(hash);
+      if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+      ls.clear();
+      ls.str(line);
+      return true;
+    }
+    return false;
+  };
+  std::istringstream ls;
+  if (!next(ls)) throw bad("file is empty");
+  std::string key, rest;
+  ls >> key >> rest;
+  if (key.size() < 3 || key.compare(key.size() - 3, 3, "OFF") != 0)
+    throw bad("file does not start with 'OFF'");
+  if (rest == "BINARY") return;  // OpenMesh checks binary sizes itself
+  long long nv = -1, nf = -1;
+  if (!rest.empty()) {
+    std::istringstream counts(line.substr(line.find(key) + key.size()));
+    counts >> nv >> nf;
+  } else if (next(ls)) {
+    ls >> nv >> nf;
+  }
+  if (nv < 0 || nf < 0) throw bad("header has no vertex and face counts");
+  for (long long i = 0; i < nv; ++i) {
+    double x, y, z;
+    if (!next(ls) || !(ls >> x >> y >> z))
+      throw bad("body has " + std::to_string(i) + " of its " + std::to_string(nv) +
+                " vertices (the file is cut off)");
+  }
+  for (long long i = 0; i < nf; ++i) {
+    long long k = 0, index = 0;
+    bool whole = next(ls) && (ls >> k) && k >= 0;
+    for (long long j = 0; whole && j < k; ++j) whole = bool(ls >> index);
+    if (!whole)
+      throw bad("body has " + std::to_string(i) + " whole faces of its " + std::to_string(nf) +
+                " (the file is cut off)");
+  }
+}
+
 }  // namespace
 
 namespace {
@@ -64,6 +219,8 @@ TriMesh readMeshFile(const std::string& path) {
   if (ext != "obj" && ext != "ply" && ext != "off" && ext != "stl" && ext != "om")
     throw Error(path + ": unknown mesh format '." + ext + "' (OBJ, PLY or OFF)");
   if (!std::ifstream(path)) throw Error(path + ": cannot open mesh");
+  if (ext == "ply") checkPlyHeader(path);
+  if (ext == "off") checkOffBody(path);
   quietLog();
   TriMesh mesh;
   OpenMesh::IO::Options opt;

@@ -71,9 +71,52 @@ TEST(Mesh, BadFilesAreErrors) {
                   "ply\nformat binary_little_endian 1.0\nelement vertex 1000\n"
                   "property float x\nend_header\n\x01\x02");
   EXPECT_THROW(readMesh(d.file("junk.ply")), Error);
+  // A header cut off before end_header made OpenMesh's reader spin forever.
+  writeFileAtomic(d.file("cut.ply"), "ply\nformat ascii 1.0\nelement vertex 3\nend_he");
+  EXPECT_THROW(readMesh(d.file("cut.ply")), Error);
+  writeFileAtomic(d.file("huge.ply"),
+                  "ply\nformat binary_little_endian 1.0\nelement vertex 999999999999\n"
+                  "property float x\nend_header\n");
+  EXPECT_THROW(readMesh(d.file("huge.ply")), Error);
   writeFileAtomic(d.file("x.xyz"), "1 2 3\n");
   EXPECT_THROW(readMesh(d.file("x.xyz")), Error);
   EXPECT_THROW(writeMesh(d.file("x.xyz"), TriMesh()), Error);
+}
+
+// Every prefix of a good mesh file (a download or copy cut short) reads as a mesh or is an
+// Error naming the file: never a crash, never a hang.
+TEST(Mesh, EveryCutOffFileIsAnErrorOrAMesh) {
+  detail::TempDir d;
+  TriMesh m;
+  TriMesh::VertexHandle v[4];
+  for (int k = 0; k < 4; ++k) v[k] = m.add_vertex(TriMesh::Point(k, k * k, 0.5f * k));
+  m.add_face(v[0], v[1], v[2]);
+  m.add_face(v[0], v[2], v[3]);
+  // writeMesh writes binary PLY; other tools write ASCII.
+  writeFileAtomic(d.file("good.ascii.ply"),
+                  "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\n"
+                  "property float y\nproperty float z\nelement face 2\n"
+                  "property list uchar int vertex_indices\nend_header\n0 0 0\n1 1 0.5\n"
+                  "2 4 1\n3 9 1.5\n3 0 1 2\n3 0 2 3\n");
+  for (const char* name : {"good.ply", "good.obj", "good.off", "good.ascii.ply"}) {
+    if (std::string(name) != "good.ascii.ply") writeMesh(d.file(name), m);
+    const std::string bytes = readFile(d.file(name));
+    const std::string ext = std::string(name).substr(std::string(name).rfind('.'));
+    for (size_t n = 0; n < bytes.size(); ++n) {
+      const std::string cut = d.file("cut" + std::to_string(n) + ext);
+      writeFileAtomic(cut, bytes.substr(0, n));
+      try {
+        const TriMesh r = readMesh(cut);
+        // PLY and OFF declare their counts, so a cut one must not pass for a smaller mesh
+        // (a text file cut in its last line break is whole).
+        const bool whole = bytes.find_first_not_of(" \r\n", n) == std::string::npos;
+        EXPECT_TRUE((ext == ".obj" && r.n_faces() > 0) || (ext != ".obj" && whole))
+            << name << " cut at " << n << " read";
+      } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find(cut), std::string::npos) << e.what();
+      }
+    }
+  }
 }
 
 TEST(Mesh, BuiltInCodeWritesCleanly) {

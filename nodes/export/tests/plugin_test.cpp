@@ -155,19 +155,23 @@ TEST(FbxPlugin, ADamagedMeshIsAnErrorNamingItAndWritesNothing) {
   ASSERT_NE(d, nullptr) << dlerror();
   TempDir dir;
   writeMesh(dir.file("growth.obj"), scalpPatch());
-  std::ofstream(dir.file("broken.ply")) << "ply\nformat binary_little_endian 1.0\nelement vertex "
-                                           "1000\nproperty float x\nend_header\n\x01\x02";
-  for (const char* port : {"growth", "head"}) {
-    SCOPED_TRACE(port);
-    TestNodeContext ctx(d->spec(), dir.path / port, "fbx");
-    ctx.setInput("growth", dir.file(std::string(port) == "growth" ? "broken.ply" : "growth.obj"));
-    if (std::string(port) == "head") ctx.setInput("head", dir.file("broken.ply"));
-    try {
-      d->run(ctx);
-      ADD_FAILURE() << "a damaged mesh was accepted";
-    } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find("broken.ply"), std::string::npos) << e.what();
+  // A cut-off body, and a header cut off before end_header (which once hung the reader).
+  for (const char* bytes : {"ply\nformat binary_little_endian 1.0\nelement vertex 1000\n"
+                            "property float x\nend_header\n\x01\x02",
+                            "ply\nformat ascii 1.0\nelement vertex 3\nend_he"})
+    for (const char* port : {"growth", "head"}) {
+      SCOPED_TRACE(std::string(port) + " " + bytes);
+      fs::remove(dir.file("broken.ply"));
+      std::ofstream(dir.file("broken.ply")) << bytes;
+      TestNodeContext ctx(d->spec(), dir.path / port, "fbx");
+      ctx.setInput("growth", dir.file(std::string(port) == "growth" ? "broken.ply" : "growth.obj"));
+      if (std::string(port) == "head") ctx.setInput("head", dir.file("broken.ply"));
+      try {
+        d->run(ctx);
+        ADD_FAILURE() << "a damaged mesh was accepted";
+      } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("broken.ply"), std::string::npos) << e.what();
+      }
+      EXPECT_FALSE(fs::exists(ctx.output("fbx")));
     }
-    EXPECT_FALSE(fs::exists(ctx.output("fbx")));
-  }
 }
