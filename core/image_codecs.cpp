@@ -6,6 +6,8 @@
 #include "hairgraph/node.h"
 
 #include <jpeglib.h>
+// After jpeglib.h, which it needs.
+#include <jerror.h>
 #include <png.h>
 
 #include <csetjmp>
@@ -129,6 +131,15 @@ void jpegErrorExit(j_common_ptr c) {
   std::longjmp(e->jump, 1);
 }
 void jpegMessage(j_common_ptr) {}
+// libjpeg only warns when the data stops early, and fills the rest of the photo with grey:
+// for us that is a damaged file.
+void jpegEmit(j_common_ptr c, int level) {
+  if (level >= 0) return;  // trace messages
+  auto* e = reinterpret_cast<JpegError*>(c->err);
+  const int code = c->err->msg_code;
+  if ((code == JWRN_JPEG_EOF || code == JWRN_HIT_MARKER) && !e->message[0])
+    (*c->err->format_message)(c, e->message);
+}
 
 struct JpegInfo {
   int width = 0, height = 0, components = 0;
@@ -215,7 +226,7 @@ bool jpegDecode(jpeg_decompress_struct& c, JpegError& err, FILE* f, cv::Mat& out
     jpeg_read_scanlines(&c, &row, 1);
   }
   jpeg_finish_decompress(&c);
-  return true;
+  return !err.message[0];
 }
 
 // ---- the OpenImageIO module -------------------------------------------------------------
@@ -313,9 +324,10 @@ Native readJpegNative(const std::string& path, cv::Mat& rgb) {
   c.err = jpeg_std_error(&err.mgr);
   err.mgr.error_exit = jpegErrorExit;
   err.mgr.output_message = jpegMessage;
+  err.mgr.emit_message = jpegEmit;
   const bool ok = jpegDecode(c, err, f.get(), m, info.components);
   jpeg_destroy_decompress(&c);
-  if (!ok) throw Error(path + ": cannot decode JPEG: " + err.message);
+  if (!ok) throw Error(path + ": cannot decode JPEG (cut off or damaged?): " + err.message);
   rgb = m;
   return Native::Done;
 }

@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <cmath>
+#include <filesystem>
 
 using namespace hairgraph;
 
@@ -132,6 +133,39 @@ TEST(Image, BadFilesAreErrors) {
     readImage(d.file("junk.png"));
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("junk.png"), std::string::npos);
+  }
+}
+
+// A photo cut short anywhere (a copy or upload that stopped) is an error naming it: libjpeg
+// itself only warns and fills the missing rows with grey, which once passed silently into a
+// whole run. Also through OpenImageIO, which reads the photos with an EXIF rotation.
+TEST(Image, EveryCutOffPhotoIsAnError) {
+  detail::TempDir d;
+  for (const int orientation : {1, 6}) {
+    const std::string p = d.file("p" + std::to_string(orientation) + ".jpg");
+    {
+      auto out = OIIO::ImageOutput::create(p);
+      OIIO::ImageSpec spec(160, 120, 3, OIIO::TypeDesc::UINT8);
+      if (orientation != 1) spec.attribute("Orientation", orientation);
+      const cv::Mat m = pattern(160, 120);
+      ASSERT_TRUE(out->open(p, spec));
+      ASSERT_TRUE(out->write_image(OIIO::TypeDesc::UINT8, m.data));
+      out->close();
+    }
+    ASSERT_NO_THROW(readImage(p));
+    const size_t size = std::filesystem::file_size(p);
+    // The last two bytes are the end-of-image marker after the last pixel.
+    for (size_t n = 0; n + 2 < size; n += 97) {
+      const std::string cut = d.file("cut.jpg");
+      detail::truncateCopy(p, cut, n);
+      try {
+        readImage(cut);
+        ADD_FAILURE() << "orientation " << orientation << ": cut at " << n << " of " << size
+                      << " read";
+      } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("cut.jpg"), std::string::npos) << e.what();
+      }
+    }
   }
 }
 

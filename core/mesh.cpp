@@ -30,6 +30,9 @@ namespace {
 void quietLog() {
   static const bool once = [] {
     ::omlog().disable();  // "[OBJWriter] : write file" on stdout otherwise
+    // "Warning! Material file ... not found" for every OBJ with an .mtl beside it, and
+    // "complex edge" on damaged faces: our own errors name the file and say what is wrong.
+    ::omerr().disable();
     return true;
   }();
   (void)once;
