@@ -57,7 +57,7 @@ foreach(_d ${_node_dirs})
   endif()
 endforeach()
 
-foreach(_d tools tests bench)
+foreach(_d tools tests bench docs/examples)
   if(EXISTS ${CMAKE_SOURCE_DIR}/${_d}/CMakeLists.txt)
     add_subdirectory(${_d})
   endif()

@@ -40,6 +40,7 @@ add_dependencies(runtime_test ${_toys} hairgraph)
 gtest_discover_tests(runtime_test WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 60
                      PROPERTIES LABELS runtime TIMEOUT 300)
 add_subdirectory(e2e)
+add_subdirectory(docs)
 
 # Style (label "style"): every tracked C++ file as .clang-format formats it
 # (`bash tools/format.sh` fixes what this lists).
