@@ -48,6 +48,12 @@ configure_file(core/paths.h.in ${CMAKE_BINARY_DIR}/generated/hairgraph/paths.h @
 
 add_subdirectory(core)
 
+# The build tree is a CMake package, so that node plugins can be built outside it
+# (docs/plugins.md): find_package(hairgraph) with -Dhairgraph_DIR=<this build folder>.
+export(TARGETS hairgraph_runtime hairgraph_core NAMESPACE hairgraph::
+       FILE ${CMAKE_BINARY_DIR}/hairgraphTargets.cmake)
+configure_file(cmake/hairgraphConfig.cmake.in ${CMAKE_BINARY_DIR}/hairgraphConfig.cmake @ONLY)
+
 # Every folder under nodes/ with a CMakeLists.txt is a node plugin.
 file(GLOB _node_dirs LIST_DIRECTORIES true ${CMAKE_SOURCE_DIR}/nodes/*)
 list(SORT _node_dirs)

@@ -3,14 +3,26 @@
 #                    PLUGIN plugin.cpp      # the extern "C" entry point: a MODULE in the plugin dir
 #                    TESTS a_test.cpp ...   # GoogleTest files, one executable <name>_test
 #                    LIBS ...)              # what the algorithm links
+#
+# In hairgraph's tree the plugin lands in HAIRGRAPH_PLUGIN_DIR (build/lib/hairgraph/plugins);
+# outside it (find_package(hairgraph), docs/plugins.md) in HAIRGRAPH_PLUGIN_DIR if the project
+# sets it, else <its build dir>/plugins, for HAIRGRAPH_PLUGIN_PATH.
+if(NOT DEFINED HAIRGRAPH_PLUGIN_DIR)
+  set(HAIRGRAPH_PLUGIN_DIR ${CMAKE_BINARY_DIR}/plugins)
+endif()
+
 function(hairgraph_add_node)
   cmake_parse_arguments(N "" "NAME;PLUGIN" "SOURCES;TESTS;LIBS" ${ARGN})
   set(lib hairgraph_${N_NAME})
   add_library(${lib} STATIC ${N_SOURCES})
   target_include_directories(${lib} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(${lib} PUBLIC hairgraph_core ${N_LIBS})
-  add_dependencies(${lib} hairgraph_core_modules)  # loaded at run time by core
-  set_target_properties(${lib} PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+  target_link_libraries(${lib} PUBLIC hairgraph::core ${N_LIBS})
+  if(TARGET hairgraph_core_modules)
+    add_dependencies(${lib} hairgraph_core_modules)  # loaded at run time by core
+  endif()
+  # PIC: the static library is linked into the plugin, a shared module.
+  set_target_properties(${lib} PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
+                                          POSITION_INDEPENDENT_CODE ON)
 
   if(N_PLUGIN)
     add_library(hairgraph_node_${N_NAME} MODULE ${N_PLUGIN})

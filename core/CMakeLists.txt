@@ -45,6 +45,12 @@ target_link_libraries(hairgraph_vdb PRIVATE hairgraph_core OpenVDB::openvdb xxha
 # The modules are loaded at run time from core's folder: whatever reads images or grids
 # depends on them (hairgraph_core_modules), so that building any such target builds them.
 add_custom_target(hairgraph_core_modules DEPENDS hairgraph_oiio hairgraph_vdb)
+# The names plugins link, in the tree and from the exported build tree (find_package).
+add_library(hairgraph::core ALIAS hairgraph_core)
+add_library(hairgraph::runtime ALIAS hairgraph_runtime)
+set_target_properties(hairgraph_core PROPERTIES EXPORT_NAME core)
+set_target_properties(hairgraph_runtime PROPERTIES EXPORT_NAME runtime)
+target_compile_features(hairgraph_runtime PUBLIC cxx_std_17)
 target_include_directories(hairgraph_core PUBLIC ${OpenCV_INCLUDE_DIRS})
 # GCC 12 reports -Wmaybe-uninitialized inside OpenMesh (PropertyT<Vec3d>::push_back of an
 # uninitialised VectorT) and Eigen wherever they are inlined; pragmas cannot reach those
