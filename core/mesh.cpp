@@ -27,6 +27,14 @@ namespace hairgraph {
 
 namespace {
 
+// OpenMesh's readers and writers are process-wide singletons that keep the file being read
+// in members (the PLY reader's element counts and options): one file at a time, or nodes
+// running side by side read each other's headers.
+std::mutex& openMeshIo() {
+  static std::mutex m;
+  return m;
+}
+
 void quietLog() {
   static const bool once = [] {
     ::omlog().disable();  // "[OBJWriter] : write file" on stdout otherwise
@@ -217,6 +225,7 @@ void checkOffBody(const std::string& path) {
 
 namespace {
 
+// Callers hold openMeshIo().
 TriMesh readMeshFile(const std::string& path) {
   const std::string ext = detail::lowerExt(path);
   if (ext != "obj" && ext != "ply" && ext != "off" && ext != "stl" && ext != "om")
@@ -271,14 +280,22 @@ TriMesh readMesh(const std::string& path) {
   static std::mutex mutex;
   static std::vector<std::pair<MeshStamp, std::shared_ptr<const TriMesh>>> memo;
   struct stat st;
-  if (::stat(path.c_str(), &st) != 0) return readMeshFile(path);  // its error message
+  if (::stat(path.c_str(), &st) != 0) {
+    std::lock_guard<std::mutex> io(openMeshIo());
+    return readMeshFile(path);  // its error message
+  }
   const MeshStamp stamp{path, st.st_dev, st.st_ino, st.st_size,
                         int64_t(st.st_mtim.tv_sec) * 1000000000 + st.st_mtim.tv_nsec};
-  {
+  auto find = [&]() -> std::shared_ptr<const TriMesh> {
     std::lock_guard<std::mutex> lock(mutex);
     for (const auto& [s, m] : memo)
-      if (s == stamp) return *m;
-  }
+      if (s == stamp) return m;
+    return nullptr;
+  };
+  if (auto m = find()) return *m;
+  // One parse at a time; a second reader of the same file waits for the first one's mesh.
+  std::lock_guard<std::mutex> io(openMeshIo());
+  if (auto m = find()) return *m;
   auto mesh = std::make_shared<const TriMesh>(readMeshFile(path));
   std::lock_guard<std::mutex> lock(mutex);
   constexpr size_t kKept = 8;  // a run's meshes are 4; bounds what a long studio session keeps
@@ -309,6 +326,7 @@ void writeMesh(const std::string& path, const TriMesh& mesh) {
     bool ok = false;
     try {
       // 10 digits keep sub-micron precision on cm (and pixel) coordinates.
+      std::lock_guard<std::mutex> io(openMeshIo());
       ok = OpenMesh::IO::write_mesh(*out, tmp, opt, 10);
     } catch (const std::exception& e) {
       throw Error(path + ": cannot write mesh: " + e.what());

@@ -7,8 +7,10 @@
 #include "hairgraph/node.h"
 #include "test_util.h"
 
+#include <atomic>
 #include <filesystem>
 #include <fstream>
+#include <thread>
 
 using namespace hairgraph;
 
@@ -116,6 +118,55 @@ TEST(Mesh, EveryCutOffFileIsAnErrorOrAMesh) {
         EXPECT_NE(std::string(e.what()).find(cut), std::string::npos) << e.what();
       }
     }
+  }
+}
+
+// The runner runs nodes side by side in one process (fbx beside diffuse, both reading the
+// posed head), and OpenMesh's readers and writers are singletons that keep a file's state in
+// members: without one lock round them, concurrent reads of different PLYs mixed their
+// headers ("cannot read mesh" on a healthy cached head.ply, once).
+TEST(Mesh, ConcurrentReadsAndWritesGiveEachFileItsMesh) {
+  detail::TempDir d;
+  constexpr int kFiles = 48;
+  auto grid = [](int n) {
+    TriMesh m;
+    std::vector<TriMesh::VertexHandle> v;
+    for (int y = 0; y <= n; ++y)
+      for (int x = 0; x <= n; ++x) v.push_back(m.add_vertex(TriMesh::Point(x, y, n)));
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) {
+        const int a = y * (n + 1) + x;
+        m.add_face(v[a], v[a + 1], v[a + n + 2]);
+        m.add_face(v[a], v[a + n + 2], v[a + n + 1]);
+      }
+    return m;
+  };
+  for (int round = 0; round < 2; ++round) {
+    std::vector<std::string> paths(kFiles);
+    for (int i = 0; i < kFiles; ++i)
+      paths[i] =
+          d.file("m" + std::to_string(round) + "_" + std::to_string(i) + (i % 3 ? ".ply" : ".obj"));
+    std::vector<std::thread> threads;
+    std::atomic<int> next{0}, wrong{0};
+    // Round 0 writes concurrently, round 1 reads concurrently what was written in order.
+    if (round == 1)
+      for (int i = 0; i < kFiles; ++i) writeMesh(paths[i], grid(2 + i));
+    for (int t = 0; t < 8; ++t)
+      threads.emplace_back([&] {
+        for (int i; (i = next++) < kFiles;) {
+          try {
+            if (round == 0) writeMesh(paths[i], grid(2 + i));
+            const TriMesh m = readMesh(paths[i]);
+            if (m.n_faces() != size_t(2 * (2 + i) * (2 + i)) ||
+                m.point(m.vertex_handle(0))[2] != float(2 + i))
+              ++wrong;
+          } catch (const Error&) {
+            ++wrong;
+          }
+        }
+      });
+    for (auto& t : threads) t.join();
+    EXPECT_EQ(wrong.load(), 0) << "round " << round;
   }
 }
 
