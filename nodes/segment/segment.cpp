@@ -122,6 +122,15 @@ ColourModel fitColours(const std::vector<cv::Vec3f>& samples, int k, float min_s
   return m;
 }
 
+/// The face's skin colours: the cheeks, nose and mouth of the detector's box.
+ColourModel faceSkinColours(const cv::Mat& lab, const cv::Rect& face) {
+  std::vector<cv::Vec3f> sk;
+  for (int y = face.y + int(0.45 * face.height); y < face.y + int(0.85 * face.height); ++y)
+    for (int x = face.x + int(0.25 * face.width); x < face.x + int(0.75 * face.width); ++x)
+      if (y >= 0 && y < lab.rows && x >= 0 && x < lab.cols) sk.push_back(lab.at<cv::Vec3f>(y, x));
+  return fitColours(sk, 3, 3.0f);
+}
+
 // OpenCV's float Lab of bgr / 255, without its table set-up (lab.h).
 cv::Mat toLab(const cv::Mat& bgr) { return bgrToLab(bgr); }
 
@@ -416,7 +425,8 @@ namespace detail {
 
 /// The colours a pixel near the hair mixes: the hair's (the mean over the mask's core: its
 /// boundary pixels are mixes already) and, around each pixel, the backdrop's and the
-/// figure's smooth non-hair's (skin, clothes), with their shares of the neighbourhood.
+/// figure's smooth non-hair's (skin, clothes; only `skin_allowed`'s pixels when that is
+/// given), with their shares of the neighbourhood.
 struct MixColours {
   cv::Vec3f hair;
   cv::Mat backdrop, skin, have_backdrop, have_skin;
@@ -424,7 +434,8 @@ struct MixColours {
 
 /// False when the mask's core is too small to give the hair's colour.
 bool mixColours(const cv::Mat& lin, const cv::Mat& hair0, const cv::Mat& silhouette,
-                const cv::Mat& textured, const cv::Mat& backdrop, MixColours& mc) {
+                const cv::Mat& textured, const cv::Mat& backdrop, MixColours& mc,
+                const cv::Mat& skin_allowed = cv::Mat()) {
   cv::Mat core;
   cv::erode(hair0, core,
             cv::getStructuringElement(cv::MORPH_ELLIPSE,
@@ -432,7 +443,8 @@ bool mixColours(const cv::Mat& lin, const cv::Mat& hair0, const cv::Mat& silhoue
   if (cv::countNonZero(core) < 200) return false;
   const cv::Scalar hair_mean = cv::mean(lin, core);
   mc.hair = {float(hair_mean[0]), float(hair_mean[1]), float(hair_mean[2])};
-  const cv::Mat skin = silhouette & ~textured & ~hair0 & ~backdrop;
+  cv::Mat skin = silhouette & ~textured & ~hair0 & ~backdrop;
+  if (!skin_allowed.empty()) skin &= skin_allowed;
   cv::Mat wb, ws;
   backdrop.convertTo(wb, CV_32F, 1.0 / 255);
   skin.convertTo(ws, CV_32F, 1.0 / 255);
@@ -469,7 +481,7 @@ bool hairShare(const cv::Vec3f& c, const cv::Vec3f& hair, const cv::Vec3f& p, co
 }  // namespace detail
 
 cv::Mat dropSkinMixes(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues& cues,
-                      const cv::Mat& keep) {
+                      const cv::Mat& keep, const cv::Rect& face) {
   cv::Mat out = mask >= 128;
   if (cues.backdrop.empty() || cues.silhouette.empty() || cues.textured.empty()) return out;
   const cv::Rect hair = cv::boundingRect(out);
@@ -483,7 +495,19 @@ cv::Mat dropSkinMixes(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues&
   const cv::Mat hair0 = sub.clone(), backdrop = cues.backdrop(roi);
   const cv::Mat lin = linearLight(bgr(roi));
   detail::MixColours mc;
-  if (!detail::mixColours(lin, hair0, cues.silhouette(roi), cues.textured(roi), backdrop, mc))
+  // In a front view, the face's skin colours tell skin from the smooth patches of lit hair.
+  cv::Mat allowed;
+  if (!face.empty()) {
+    const cv::Mat lab = toLab(bgr(roi).clone());
+    const ColourModel skin = faceSkinColours(lab, cv::Rect(face.tl() - roi.tl(), face.size()));
+    if (skin.empty()) return out;
+    allowed = cv::Mat::zeros(sub.size(), CV_8U);
+    for (int y = 0; y < sub.rows; ++y)
+      for (int x = 0; x < sub.cols; ++x)
+        allowed.at<uint8_t>(y, x) = skin.distance(lab.at<cv::Vec3f>(y, x)) < kColourGate ? 255 : 0;
+  }
+  if (!detail::mixColours(lin, hair0, cues.silhouette(roi), cues.textured(roi), backdrop, mc,
+                          allowed))
     return out;
   const cv::Mat kept = keep.empty() ? cv::Mat::zeros(sub.size(), CV_8U) : cv::Mat(keep(roi));
   for (int y = 0; y < sub.rows; ++y)
@@ -880,11 +904,7 @@ cv::Mat autoTrimap(const cv::Mat& bgr, bool* face_found, cv::Rect* face_out, cv:
     // Skin colours from the cheeks, nose and mouth: the face core's skin is definitely not
     // hair; a lock of hair in front of the face keeps an open label. (Skin colour elsewhere
     // is no cue: rendered and real brown hair match it too closely.)
-    std::vector<cv::Vec3f> sk;
-    for (int y = face.y + int(0.45 * face.height); y < face.y + int(0.85 * face.height); ++y)
-      for (int x = face.x + int(0.25 * face.width); x < face.x + int(0.75 * face.width); ++x)
-        if (y >= 0 && y < H && x >= 0 && x < W) sk.push_back(lab.at<cv::Vec3f>(y, x));
-    const ColourModel skin = fitColours(sk, 3, 3.0f);
+    const ColourModel skin = faceSkinColours(lab, face);
     const cv::Rect inner = cv::Rect(cv::Point(face.x + face.width / 6, face.y + face.height / 4),
                                     cv::Point(face.br().x - face.width / 6, face.br().y)) &
                            cv::Rect(0, 0, W, H);
@@ -1008,11 +1028,13 @@ SegmentResult segmentHair(const cv::Mat& bgr, const StrokeLabels& labels,
     if (!off_colour.empty())
       cues.not_hair = cues.not_hair.empty() ? off_colour : (cues.not_hair | off_colour);
     mask = addStrandsOverBackdrop(bgr, mask, cues);
-    // Where no face was found (profiles, back views), a veil of strands over the neck or
-    // cheek, less than half hair, and the skin's outline against the backdrop were taken for
-    // hair: what unmixes as mostly skin (and backdrop) is dropped. (In the front views the
-    // lit skin beside the face's locks unmixes so too: harolongo 000 0.79 -> 0.70.)
-    if (!res.face_found) mask = dropSkinMixes(bgr, mask, cues, trimap == cv::GC_FGD);
+    // A veil of strands over the neck or cheek (profiles, back views), the fringe over the
+    // forehead and frizz over a turned face's far cheek (front views), less than half hair,
+    // and the skin's outline against the backdrop were taken for hair: what unmixes as mostly
+    // skin (and backdrop) is dropped. Where a face was found, only smooth pixels of the face's
+    // skin colours count as skin: the lit hair's smooth patches inside a lock beside the face
+    // served as "skin" too (harolongo 000 0.79 -> 0.75).
+    mask = dropSkinMixes(bgr, mask, cues, trimap == cv::GC_FGD, res.face);
   }
   // Specks far from the hair are GrabCut noise; hair's own holes stay.
   mask = keepLargeComponents(mask, 0.02);

@@ -106,9 +106,12 @@ cv::Mat addStrandsOverBackdrop(const cv::Mat& bgr, const cv::Mat& mask, const St
 /// hair's colour (the mask's core), the skin's and, where the backdrop is near, the
 /// backdrop's; one whose hair share is under 0.5 and whose colour the mix explains (squared
 /// misfit under 0.1 of |hair - skin|^2) is dropped. `keep` (may be empty): never dropped.
-/// Only removes. (`cues.guess` and `cues.not_hair` are not used.)
+/// Only removes. (`cues.guess` and `cues.not_hair` are not used.) `face` (may be empty): the
+/// detected face; then only smooth pixels of its skin colours (k-means in Lab of its cheeks,
+/// nose and mouth, within 3 spreads) count as skin, as smooth patches of lit hair inside a
+/// lock beside a face would otherwise.
 cv::Mat dropSkinMixes(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues& cues,
-                      const cv::Mat& keep);
+                      const cv::Mat& keep, const cv::Rect& face = cv::Rect());
 
 /// Whether a face can show in a view at this azimuth (degrees): within 90 deg of the front.
 bool faceMayShow(double azimuth_deg);

@@ -3,7 +3,8 @@
 // texture cue takes for hair (issue 6: guides ran down past the jaw through that face), and
 // the long capture's front views, whose neck and chest under sparse strands it took for hair
 // (issue 4), and the back of wavy hair, whose shirt under the lower locks it took for hair,
-// and the sparse strands of wavy hair's front views over the backdrop, which GrabCut lost.
+// and the sparse strands of wavy hair's front views over the backdrop, which GrabCut lost,
+// and the frizz over curly hair's turned face, which it took with the skin behind.
 #include "segment.h"
 #include "synth.h"
 
@@ -152,4 +153,24 @@ TEST(SegmentCapture, WavyFrontStrandsOverTheBackdropAreHair) {
     EXPECT_LT(extra, 0.05) << name;
     EXPECT_GE(iou, 0.85) << name;
   }
+}
+
+// Curly hair turned 45 deg: frizz hangs over the far cheek, the jaw and the neck, less than
+// half of each pixel, and its texture started the skin there as probable hair, which GrabCut
+// kept (extra hair 28.6 % of the true hair, IoU 0.61). Unmixed into the hair's colour and the
+// face's skin (only smooth pixels of the face's skin colours count as skin), the pixels less
+// than half hair are dropped: 16.2 % extra, IoU 0.67. Without strokes.
+TEST(SegmentCapture, CurlyTurnedFaceUnderFrizzIsNotHair) {
+  const auto views = renderViews("curly", {45});
+  ASSERT_EQ(views.size(), 1u);
+  const RenderedView& v = views[0];
+  SegmentOptions opt;
+  opt.view = "045";
+  const SegmentResult res = segmentHair(v.photo, StrokeLabels{}, opt);
+  ASSERT_TRUE(res.face_found);
+  const MaskErrors e = maskErrors(res.mask, v.truth);
+  std::cout << "045: IoU " << e.iou << ", missed " << 100 * e.missed << " %, extra "
+            << 100 * e.extra << " % of the true hair\n";
+  EXPECT_LT(e.extra, 0.20);
+  EXPECT_GE(e.iou, 0.65);
 }

@@ -368,6 +368,55 @@ TEST(Segment, SkinUnderAVeilOfStrandsIsDropped) {
   EXPECT_EQ(cv::countNonZero(dropSkinMixes(img, mask, cues, veil) & veil), cv::countNonZero(veil));
 }
 
+// In a front view the face's skin colours say what skin is: a smooth patch of lit hair inside a
+// lock (GrabCut left it out of the mask) is no skin, so the lock's pixels beside it, mixes of
+// the lock's shadowed and lit colours, stay; the fringe over the face's skin still goes
+// (harolongo 000 lost its lock's edge, 0.79 -> 0.75, when every smooth pixel counted).
+TEST(Segment, SkinUnderAVeilInAFrontViewIsTheFacesSkin) {
+  const int W = 260, H = 200;
+  const cv::Vec3b bg = kMixBackdrop, hair = kMixHair, skin = kMixSkin, lit(95, 125, 165);
+  cv::Mat img(H, W, CV_8UC3, cv::Scalar(skin[0], skin[1], skin[2]));
+  img.colRange(0, 20).setTo(cv::Scalar(bg[0], bg[1], bg[2]));
+  cv::Mat lock = cv::Mat::zeros(H, W, CV_8U), patch = lock.clone(), edge = lock.clone(),
+          veil = lock.clone();
+  cv::RNG rng(11);
+  for (int y = 0; y < H; ++y)  // the lock, the full height, beside the backdrop
+    for (int x = 20; x < 130; ++x) {
+      const int d = rng.uniform(-10, 11);
+      img.at<cv::Vec3b>(y, x) = cv::Vec3b(cv::saturate_cast<uint8_t>(hair[0] + d),
+                                          cv::saturate_cast<uint8_t>(hair[1] + d),
+                                          cv::saturate_cast<uint8_t>(hair[2] + d));
+      lock.at<uint8_t>(y, x) = 255;
+    }
+  // Inside it a smooth lit patch (off the mask) and, beside it, pixels 30 % shadowed hair.
+  patch(cv::Rect(35, 70, 30, 60)).setTo(255);
+  img.setTo(cv::Scalar(lit[0], lit[1], lit[2]), patch);
+  edge(cv::Rect(65, 70, 6, 60)).setTo(255);
+  img.setTo(cv::Scalar(mix(hair, lit, 0.3)[0], mix(hair, lit, 0.3)[1], mix(hair, lit, 0.3)[2]),
+            edge);
+  lock &= ~patch;
+  for (int y = 30; y < 70; ++y)  // the fringe: strands 30 % over the skin, every other column
+    for (int x = 130; x < 170; ++x) {
+      if (x % 2 == 0) img.at<cv::Vec3b>(y, x) = mix(hair, skin, 0.3);
+      veil.at<uint8_t>(y, x) = 255;
+    }
+  const cv::Mat mask = lock | veil;
+  const cv::Rect face(180, 100, 70, 80);  // the face's skin: cheeks, nose and mouth below
+  StrandCues cues;
+  cues.backdrop = cv::Mat::zeros(H, W, CV_8U);
+  cues.backdrop.colRange(0, 20).setTo(255);
+  cues.silhouette = ~cues.backdrop;
+  cues.textured = mask.clone();  // the patch is smooth, like the skin
+  // Without the face, the patch serves as skin and the lock's edge beside it is dropped.
+  const cv::Mat blind = dropSkinMixes(img, mask, cues, cv::Mat());
+  EXPECT_LT(cv::countNonZero(blind & edge), 0.5 * cv::countNonZero(edge));
+  const cv::Mat out = dropSkinMixes(img, mask, cues, cv::Mat(), face);
+  EXPECT_EQ(cv::countNonZero(out & ~mask), 0);  // only removes
+  EXPECT_EQ(cv::countNonZero(out & edge), cv::countNonZero(edge));
+  EXPECT_EQ(cv::countNonZero(out & lock), cv::countNonZero(lock));
+  EXPECT_LT(cv::countNonZero(out & veil), 0.05 * cv::countNonZero(veil));
+}
+
 TEST(Segment, BrightnessPresets) {
   cv::Mat img(10, 10, CV_8UC3, cv::Scalar(60, 60, 60));
   EXPECT_GT(applyBrightness(img, Brightness::Brighten).at<cv::Vec3b>(0, 0)[0], 60);
