@@ -149,7 +149,7 @@ void run(NodeContext& ctx) {
   ctx.progress(1.0);
 }
 
-const NodeDescriptor kDescriptor{kAbiVersion, "segment", 10, &spec, &run};
+const NodeDescriptor kDescriptor{kAbiVersion, "segment", 11, &spec, &run};
 
 }  // namespace
 

@@ -50,6 +50,8 @@ constexpr float kStrandDistRatio = 2.0f;  ///< backdrop at most this much farthe
 /// Least share of smooth skin in that box for dropSkinMixes: smaller smooth patches are holes
 /// in the hair as often as skin.
 constexpr float kSkinMinShare = 0.15f;
+/// Passes of dropSkinMixes: each reaches kStrandRadius further into a veil over the skin.
+constexpr int kSkinPasses = 3;
 
 /// Largest detected face (image coordinates), or an empty rect. Retries on a 2x image when
 /// the face is small.
@@ -506,22 +508,35 @@ cv::Mat dropSkinMixes(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues&
       for (int x = 0; x < sub.cols; ++x)
         allowed.at<uint8_t>(y, x) = skin.distance(lab.at<cv::Vec3f>(y, x)) < kColourGate ? 255 : 0;
   }
-  if (!detail::mixColours(lin, hair0, cues.silhouette(roi), cues.textured(roi), backdrop, mc,
-                          allowed))
-    return out;
   const cv::Mat kept = keep.empty() ? cv::Mat::zeros(sub.size(), CV_8U) : cv::Mat(keep(roi));
-  for (int y = 0; y < sub.rows; ++y)
-    for (int x = 0; x < sub.cols; ++x) {
-      if (!hair0.at<uint8_t>(y, x) || kept.at<uint8_t>(y, x)) continue;
-      if (mc.have_skin.at<float>(y, x) < kSkinMinShare) continue;
-      // Skin behind the strands, the backdrop as the mix's third colour where there is some.
-      float a, r2, n2;
-      if (!detail::hairShare(lin.at<cv::Vec3f>(y, x), mc.hair, mc.skin.at<cv::Vec3f>(y, x),
-                             mc.backdrop.at<cv::Vec3f>(y, x),
-                             mc.have_backdrop.at<float>(y, x) >= kStrandMinShare, a, r2, n2))
-        continue;  // hair and skin alike: no telling
-      if (a < 0.5f && r2 < kStrandResidual * n2) sub.at<uint8_t>(y, x) = 0;
-    }
+  // A veil wider than the skin's neighbourhood is peeled in passes: each pass's dropped
+  // pixels join the skin, sampled as the skin colour their unmixing used (their own colour
+  // holds a share of hair, and skin darkened by it would make the next pass drop lit hair).
+  cv::Mat textured = cues.textured(roi).clone(), samples = lin.clone();
+  for (int pass = 0; pass < kSkinPasses; ++pass) {
+    const cv::Mat before = sub.clone();
+    if (!detail::mixColours(samples, before, cues.silhouette(roi), textured, backdrop, mc, allowed))
+      return out;
+    for (int y = 0; y < sub.rows; ++y)
+      for (int x = 0; x < sub.cols; ++x) {
+        if (!before.at<uint8_t>(y, x) || kept.at<uint8_t>(y, x)) continue;
+        if (mc.have_skin.at<float>(y, x) < kSkinMinShare) continue;
+        // Skin behind the strands, the backdrop as the mix's third colour where there is some.
+        float a, r2, n2;
+        if (!detail::hairShare(lin.at<cv::Vec3f>(y, x), mc.hair, mc.skin.at<cv::Vec3f>(y, x),
+                               mc.backdrop.at<cv::Vec3f>(y, x),
+                               mc.have_backdrop.at<float>(y, x) >= kStrandMinShare, a, r2, n2))
+          continue;  // hair and skin alike: no telling
+        if (a < 0.5f && r2 < kStrandResidual * n2) {
+          sub.at<uint8_t>(y, x) = 0;
+          samples.at<cv::Vec3f>(y, x) = mc.skin.at<cv::Vec3f>(y, x);
+        }
+      }
+    const cv::Mat dropped = before & ~sub;
+    if (cv::countNonZero(dropped) == 0) break;
+    textured &= ~dropped;
+    if (!allowed.empty()) allowed |= dropped;
+  }
   return out;
 }
 

@@ -368,6 +368,48 @@ TEST(Segment, SkinUnderAVeilOfStrandsIsDropped) {
   EXPECT_EQ(cv::countNonZero(dropSkinMixes(img, mask, cues, veil) & veil), cv::countNonZero(veil));
 }
 
+// A veil wider than the skin's neighbourhood (40 px): the skin shows only beside its far
+// edge, so one pass reaches 30 px into it; each further pass takes the skin colour the last
+// one unmixed as its samples (harolongo 090: the veil behind the ear, 0.69 -> 0.74). The
+// strands 80 % over their pixels beyond it and the dense hair stay.
+TEST(Segment, AWideVeilOverTheSkinIsDroppedInPasses) {
+  const int W = 300, H = 160;
+  const cv::Vec3b bg = kMixBackdrop, hair = kMixHair, skin = kMixSkin;
+  cv::Mat img(H, W, CV_8UC3, cv::Scalar(skin[0], skin[1], skin[2]));
+  img.colRange(0, 20).setTo(cv::Scalar(bg[0], bg[1], bg[2]));
+  cv::Mat dense = cv::Mat::zeros(H, W, CV_8U), covered = dense.clone(), veil = dense.clone();
+  cv::RNG rng(13);
+  for (int y = 0; y < H; ++y) {
+    for (int x = 20; x < 160; ++x) {  // the dense hair, the full height
+      const int d = rng.uniform(-10, 11);
+      img.at<cv::Vec3b>(y, x) = cv::Vec3b(cv::saturate_cast<uint8_t>(hair[0] + d),
+                                          cv::saturate_cast<uint8_t>(hair[1] + d),
+                                          cv::saturate_cast<uint8_t>(hair[2] + d));
+      dense.at<uint8_t>(y, x) = 255;
+    }
+    for (int x = 160; x < 180; x += 2) {  // strands 80 % over their pixels, every other column
+      img.at<cv::Vec3b>(y, x) = mix(hair, skin, 0.8);
+      img.at<cv::Vec3b>(y, x + 1) = mix(hair, skin, 0.8);
+      covered.at<uint8_t>(y, x) = covered.at<uint8_t>(y, x + 1) = 255;
+    }
+    for (int x = 180; x < 260; ++x) {  // the veil: strands 30 % over theirs, skin beyond x 260
+      if (x % 2 == 0) img.at<cv::Vec3b>(y, x) = mix(hair, skin, 0.3);
+      veil.at<uint8_t>(y, x) = 255;
+    }
+  }
+  const cv::Mat mask = dense | covered | veil;
+  StrandCues cues;
+  cues.backdrop = cv::Mat::zeros(H, W, CV_8U);
+  cues.backdrop.colRange(0, 20).setTo(255);
+  cues.silhouette = ~cues.backdrop;
+  cues.textured = mask.clone();
+  const cv::Mat out = dropSkinMixes(img, mask, cues, cv::Mat());
+  EXPECT_EQ(cv::countNonZero(out & ~mask), 0);  // only removes
+  EXPECT_EQ(cv::countNonZero(out & dense), cv::countNonZero(dense));
+  EXPECT_GT(cv::countNonZero(out & covered), 0.95 * cv::countNonZero(covered));
+  EXPECT_LT(cv::countNonZero(out & veil), 0.05 * cv::countNonZero(veil));
+}
+
 // In a front view the face's skin colours say what skin is: a smooth patch of lit hair inside a
 // lock (GrabCut left it out of the mask) is no skin, so the lock's pixels beside it, mixes of
 // the lock's shadowed and lit colours, stay; the fringe over the face's skin still goes
@@ -476,10 +518,10 @@ TEST(Segment, SyntheticCaptureAgainstTruth) {
   int n = 0;
   std::map<std::string, std::pair<double, double>> per_view;  // view -> (no strokes, strokes)
   const std::map<std::string, double> kFloorAuto = {{"000", 0.93}, {"045", 0.88}, {"090", 0.93},
-                                                    {"135", 0.96}, {"180", 0.94}, {"225", 0.95},
+                                                    {"135", 0.96}, {"180", 0.95}, {"225", 0.975},
                                                     {"270", 0.95}, {"315", 0.94}};
   const std::map<std::string, double> kFloorStrokes = {{"000", 0.93}, {"045", 0.88}, {"090", 0.95},
-                                                       {"135", 0.96}, {"180", 0.94}, {"225", 0.95},
+                                                       {"135", 0.96}, {"180", 0.95}, {"225", 0.975},
                                                        {"270", 0.95}, {"315", 0.94}};
   for (const TruthView& tv : truthViews(dir)) {
     const std::string& view = tv.view;
