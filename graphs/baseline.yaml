@@ -12,6 +12,14 @@
 version: 1
 description: the naive baseline of the quality table - straight strands combed down from the roots
 nodes:
+  # The automatic first guess (face, silhouette, texture) needs the photo only: it stays
+  # cached when a view's strokes change, and that view's segment reruns GrabCut alone.
+  guess:
+    type: guess
+    foreach: views
+    inputs:
+      image: capture.image
+      mask: capture.mask
   segment:
     type: segment
     foreach: views
@@ -19,6 +27,8 @@ nodes:
       image: capture.image
       strokes: capture.strokes
       mask: capture.mask
+      guess: guess.guess
+      face: guess.face
   orient2d:
     type: orient2d
     foreach: views

@@ -15,6 +15,15 @@
 version: 1
 description: quick low-resolution preview of the default pipeline
 nodes:
+  # The automatic first guess (face, silhouette, texture) needs the photo only: it stays
+  # cached when a view's strokes change, and that view's segment reruns GrabCut alone.
+  guess:
+    type: guess
+    foreach: views
+    inputs:
+      image: capture.image
+      mask: capture.mask
+    params: { working_height: 360 }  # segment's
   segment:
     type: segment
     foreach: views
@@ -22,6 +31,8 @@ nodes:
       image: capture.image
       strokes: capture.strokes
       mask: capture.mask
+      guess: guess.guess
+      face: guess.face
     params: { working_height: 360, iterations: 3 }
   orient2d:
     type: orient2d

@@ -29,6 +29,9 @@ const NodeSpec& spec() {
               "stroke image of the photo's size (blue hair, red not hair, cyan/yellow filled "
               "convex shapes, green rectangle) or a .yaml/.json stroke list"),
           optionalInput("mask", port::kMask, "ready hair mask (255 = hair): bypasses GrabCut"),
+          optionalInput("guess", port::kFile,
+                        "the photo's automatic guess (guess.guess; with `face`): not made again"),
+          optionalInput("face", port::kFile, "the guess's face box (guess.face)"),
       },
       {
           outputPort("mask", port::kMask, "hair mask at working height, 255 = hair", ".png"),
@@ -81,9 +84,14 @@ void run(NodeContext& ctx) {
   cv::Mat original, stroke_image;
   const bool stroke_picture =
       !ctx.hasInput("mask") && ctx.hasInput("strokes") && !isStrokeList(ctx.input("strokes"));
+  if (ctx.hasInput("guess") != ctx.hasInput("face"))
+    throw Error(who + ": the inputs guess and face come together (both from the guess node)");
+  const bool read_guess = !ctx.hasInput("mask") && ctx.hasInput("guess") && p.getBool("auto_guess");
+  AutoGuess guess;
   tbb::parallel_invoke([&] { original = readImageBgr(image_path); },
                        [&] {
                          if (stroke_picture) stroke_image = readImage(ctx.input("strokes"));
+                         if (read_guess) guess = readGuess(ctx.input("guess"), ctx.input("face"));
                        });
   const cv::Mat photo = scaleToHeight(original, int(p.getInt("working_height")));
   ctx.progress(0.1, "photo read");
@@ -130,7 +138,7 @@ void run(NodeContext& ctx) {
     opt.find_face = !ctx.view() || faceMayShow(ctx.view()->azimuth_deg);
     ctx.progress(0.2, "GrabCut");
     warm.wait();
-    SegmentResult r = segmentHair(photo, labels, opt);
+    SegmentResult r = segmentHair(photo, labels, opt, read_guess ? &guess : nullptr);
     warnings = r.warnings;
     mask = r.mask;
   }

@@ -16,6 +16,8 @@
 
 #include "hairgraph/dlib_models.h"
 #include "hairgraph/face_detect.h"
+#include "hairgraph/fs.h"
+#include "hairgraph/image.h"
 #include "hairgraph/node.h"
 
 namespace hairgraph {
@@ -946,16 +948,97 @@ cv::Mat autoTrimap(const cv::Mat& bgr, bool* face_found, cv::Rect* face_out, cv:
   return trimap;
 }
 
+AutoGuess autoGuess(const cv::Mat& bgr, bool find_face) {
+  AutoGuess g;
+  g.trimap =
+      autoTrimap(bgr, &g.face_found, &g.face, &g.support, find_face, &g.backdrop, &g.silhouette);
+  return g;
+}
+
+namespace {
+constexpr uint8_t kGuessSupport = 4, kGuessBackdrop = 8, kGuessSilhouette = 16;
+}  // namespace
+
+cv::Mat packGuess(const AutoGuess& g) {
+  cv::Mat packed = g.trimap.clone();
+  auto add = [&](const cv::Mat& m, uint8_t bit) {
+    if (m.empty()) return;
+    cv::add(packed, cv::Scalar::all(bit), packed, m);
+  };
+  add(g.support, kGuessSupport);
+  add(g.backdrop, kGuessBackdrop);
+  add(g.silhouette, kGuessSilhouette);
+  return packed;
+}
+
+AutoGuess unpackGuess(const cv::Mat& packed, const std::string& what) {
+  if (packed.empty() || packed.type() != CV_8UC1)
+    throw Error(what + ": not an 8-bit single-channel guess image");
+  double hi = 0;
+  cv::minMaxLoc(packed, nullptr, &hi);
+  if (hi >= 32) throw Error(what + ": value " + std::to_string(int(hi)) + " is not a packed guess");
+  AutoGuess g;
+  cv::bitwise_and(packed, cv::Scalar::all(3), g.trimap);
+  auto plane = [&](uint8_t bit) {
+    cv::Mat m;
+    cv::bitwise_and(packed, cv::Scalar::all(bit), m);
+    return cv::Mat(m != 0);
+  };
+  g.support = plane(kGuessSupport);
+  g.backdrop = plane(kGuessBackdrop);
+  g.silhouette = plane(kGuessSilhouette);
+  return g;
+}
+
+void writeGuess(const AutoGuess& guess, const std::string& png_path, const std::string& face_path) {
+  writeImage(png_path, packGuess(guess));
+  YAML::Emitter out;
+  out << YAML::BeginMap << YAML::Key << "face" << YAML::Flow << YAML::BeginSeq;
+  if (guess.face_found)
+    out << guess.face.x << guess.face.y << guess.face.width << guess.face.height;
+  out << YAML::EndSeq << YAML::EndMap;
+  writeFileAtomic(face_path, std::string(out.c_str()) + "\n");
+}
+
+AutoGuess readGuess(const std::string& png_path, const std::string& face_path) {
+  AutoGuess g = unpackGuess(readImage(png_path), png_path);
+  try {
+    const YAML::Node face = YAML::LoadFile(face_path)["face"];
+    if (!face || !face.IsSequence() || (face.size() != 0 && face.size() != 4))
+      throw Error(face_path + ": 'face' must be [x, y, width, height] or []");
+    if (face.size() == 4) {
+      g.face = cv::Rect(face[0].as<int>(), face[1].as<int>(), face[2].as<int>(), face[3].as<int>());
+      if (g.face.empty() || (g.face & cv::Rect(0, 0, g.trimap.cols, g.trimap.rows)) != g.face)
+        throw Error(face_path + ": the face box is empty or outside the " +
+                    std::to_string(g.trimap.cols) + "x" + std::to_string(g.trimap.rows) + " guess");
+      g.face_found = true;
+    }
+  } catch (const YAML::Exception& e) {
+    throw Error(face_path + ": not a readable face file: " + e.what());
+  }
+  return g;
+}
+
 SegmentResult segmentHair(const cv::Mat& bgr, const StrokeLabels& labels,
-                          const SegmentOptions& options) {
+                          const SegmentOptions& options, const AutoGuess* guess) {
   if (bgr.empty() || bgr.type() != CV_8UC3)
     throw Error("segment[" + options.view + "]: the photo is not an 8-bit colour image");
   SegmentResult res;
   StrandCues cues;
   cv::Mat trimap, support;
   if (options.auto_guess) {
-    trimap = autoTrimap(bgr, &res.face_found, &res.face, &support, options.find_face,
-                        &cues.backdrop, &cues.silhouette);
+    const AutoGuess g = guess ? *guess : autoGuess(bgr, options.find_face);
+    if (g.trimap.size() != bgr.size())
+      throw Error("segment[" + options.view + "]: the automatic guess is " +
+                  std::to_string(g.trimap.cols) + "x" + std::to_string(g.trimap.rows) +
+                  " but the photo is " + std::to_string(bgr.cols) + "x" + std::to_string(bgr.rows) +
+                  " (the guess node's working_height differs?)");
+    trimap = g.trimap.clone();  // strokes are painted into it below
+    support = g.support;
+    cues.backdrop = g.backdrop;
+    cues.silhouette = g.silhouette;
+    res.face_found = g.face_found;
+    res.face = g.face;
   } else {
     trimap = cv::Mat(bgr.size(), CV_8U, cv::Scalar(cv::GC_PR_BGD));
   }

@@ -86,6 +86,31 @@ cv::Mat autoTrimap(const cv::Mat& bgr, bool* face_found = nullptr, cv::Rect* fac
                    cv::Mat* support = nullptr, bool find_face = true, cv::Mat* backdrop = nullptr,
                    cv::Mat* silhouette = nullptr);
 
+/// The automatic first guess of one photo (autoTrimap's outputs). It depends on the photo
+/// alone, so the `guess` node makes it once per photo and a rerun after new strokes reads it
+/// back instead of searching the face and the silhouette again.
+struct AutoGuess {
+  cv::Mat trimap;      ///< GrabCut labels (GC_BGD ... GC_PR_FGD)
+  cv::Mat support;     ///< CV_8U 0/255: textured enough to be hair
+  cv::Mat backdrop;    ///< CV_8U 0/255: the plain background
+  cv::Mat silhouette;  ///< CV_8U 0/255: the figure
+  bool face_found = false;
+  cv::Rect face;  ///< the detected face (empty if none)
+};
+/// autoTrimap with every output kept.
+AutoGuess autoGuess(const cv::Mat& bgr, bool find_face);
+/// The guess as one CV_8U image (bits 0-1 the trimap label, bit 2 support, 3 backdrop, 4
+/// silhouette): a PNG of it is a few kB. The face is not in it (see writeGuess).
+cv::Mat packGuess(const AutoGuess& guess);
+/// The inverse of packGuess (the face is left empty); throws Error on a value packGuess
+/// cannot give. `what` names the file for the message.
+AutoGuess unpackGuess(const cv::Mat& packed, const std::string& what);
+/// Writes the packed guess (PNG) and its face (YAML: `face: [x, y, width, height]` or
+/// `face: []`).
+void writeGuess(const AutoGuess& guess, const std::string& png_path, const std::string& face_path);
+/// Reads what writeGuess wrote; throws Error naming the file that is damaged.
+AutoGuess readGuess(const std::string& png_path, const std::string& face_path);
+
 /// What the automatic guess knows for addStrandsOverBackdrop (CV_8U masks of the photo).
 struct StrandCues {
   cv::Mat backdrop;    ///< the plain background
@@ -130,8 +155,11 @@ cv::Mat offHairColour(const cv::Mat& bgr, const cv::Mat& hair_samples, const cv:
                       const cv::Mat& candidates);
 
 /// Segments hair in an 8-bit BGR photo (working size). `labels` may be empty (no strokes).
+/// `guess` (optional): the photo's automatic guess made before (autoGuess, the same photo
+/// and `options.find_face`); without it the guess is made here. Throws Error if its size is
+/// not the photo's.
 SegmentResult segmentHair(const cv::Mat& bgr, const StrokeLabels& labels,
-                          const SegmentOptions& options);
+                          const SegmentOptions& options, const AutoGuess* guess = nullptr);
 
 /// Drops the mask's boundary pixels (8 px band) that are less than half hair by their colour
 /// between the local hair and background colours (linear light). `keep` (may be empty): the

@@ -146,3 +146,43 @@ TEST_F(SegmentPlugin, GoodStrokesGiveAMask) {
   EXPECT_EQ(m.at<uint8_t>(70, 90), 255);
   EXPECT_EQ(m.at<uint8_t>(20, 10), 0);
 }
+
+// The guess node's files given to segment: the same mask as segment's own guess; a guess
+// without its face file is an error naming the view.
+TEST_F(SegmentPlugin, GuessNodeGivesTheSameMask) {
+  const NodeDescriptor* guess = loadNodeDescriptor(std::string(HAIRGRAPH_PLUGIN_DIR) + "/guess.so");
+  ASSERT_NE(guess, nullptr) << dlerror();
+  const fs::path gdir = dir / "guess";
+  TestNodeContext gctx(guess->spec(), gdir, "guess[045]", kView045);
+  gctx.setInput("image", photo_path);
+  gctx.setParam("working_height", "240");
+  EXPECT_EQ(
+      [&] {
+        try {
+          guess->run(gctx);
+        } catch (const Error& e) {
+          return std::string(e.what());
+        }
+        return std::string();
+      }(),
+      "");
+  const std::string strokes = (dir / "045.strokes.png").string();
+  cv::Mat s = cv::Mat::zeros(240, 180, CV_8UC3);
+  cv::line(s, {60, 70}, {120, 70}, cv::Scalar(255, 0, 0), 4);
+  writeImage(strokes, s);
+  TestNodeContext own = context({{"strokes", strokes}});
+  EXPECT_EQ(run(own), "");
+  const cv::Mat own_mask = readMask((dir / "mask.png").string());
+  TestNodeContext given = context({{"strokes", strokes},
+                                   {"guess", (gdir / "guess.png").string()},
+                                   {"face", (gdir / "face.yaml").string()}});
+  EXPECT_EQ(run(given), "");
+  const cv::Mat given_mask = readMask((dir / "mask.png").string());
+  ASSERT_EQ(given_mask.size(), own_mask.size());
+  EXPECT_EQ(cv::countNonZero(given_mask != own_mask), 0);
+  EXPECT_EQ(given_mask.at<uint8_t>(70, 90), 255);  // the stroked hair
+  TestNodeContext half = context({{"guess", (gdir / "guess.png").string()}});
+  const std::string err = run(half);
+  EXPECT_NE(err.find("segment[045]"), std::string::npos) << err;
+  EXPECT_NE(err.find("face"), std::string::npos) << err;
+}

@@ -12,6 +12,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "hairgraph/fs.h"
 #include "hairgraph/image.h"
 #include "hairgraph/node.h"
 
@@ -577,6 +578,77 @@ TEST(Segment, SyntheticCaptureAgainstTruth) {
   }
   EXPECT_GE(sum_a / n, 0.94);
   EXPECT_GE(sum_s / n, 0.94);
+}
+
+// The guess node's file form keeps every bit of the automatic guess, and segmentHair given
+// the guess read back gives the mask it makes from scratch: a front view (face found) and a
+// back view (none), with the sample's strokes.
+TEST(Segment, GuessReadBackGivesTheSameMask) {
+  namespace fs = std::filesystem;
+  const std::string dir = std::string(HAIRGRAPH_SOURCE_DIR) + "/samples/bob";
+  const fs::path tmp = fs::temp_directory_path() / ("segment_guess_" + std::to_string(::getpid()));
+  fs::create_directories(tmp);
+  int checked = 0;
+  for (const TruthView& tv : truthViews(dir)) {
+    if (tv.view != "000" && tv.view != "180") continue;
+    const bool front = tv.view == "000";
+    const AutoGuess g = autoGuess(tv.photo, faceMayShow(front ? 0.0 : 180.0));
+    EXPECT_EQ(g.face_found, front) << tv.view;
+    const std::string png = (tmp / (tv.view + ".png")).string();
+    const std::string face = (tmp / (tv.view + ".yaml")).string();
+    writeGuess(g, png, face);
+    const AutoGuess r = readGuess(png, face);
+    auto same = [](const cv::Mat& a, const cv::Mat& b) {
+      return a.size() == b.size() && a.type() == b.type() && cv::countNonZero(a != b) == 0;
+    };
+    EXPECT_TRUE(same(r.trimap, g.trimap)) << tv.view;
+    EXPECT_TRUE(same(r.support, g.support)) << tv.view;
+    EXPECT_TRUE(same(r.backdrop, g.backdrop)) << tv.view;
+    EXPECT_TRUE(same(r.silhouette, g.silhouette)) << tv.view;
+    EXPECT_EQ(r.face_found, g.face_found) << tv.view;
+    EXPECT_EQ(r.face, g.face) << tv.view;
+    SegmentOptions opt;
+    opt.view = tv.view;
+    opt.find_face = front;
+    const SegmentResult fresh = segmentHair(tv.photo, tv.strokes, opt);
+    const SegmentResult given = segmentHair(tv.photo, tv.strokes, opt, &r);
+    EXPECT_TRUE(same(given.mask, fresh.mask)) << tv.view;
+    EXPECT_TRUE(same(given.trimap, fresh.trimap)) << tv.view;
+    EXPECT_GE(maskIoU(given.mask, tv.truth), 0.9) << tv.view;
+    ++checked;
+  }
+  EXPECT_EQ(checked, 2);
+  // A guess of another size (the guess node at another working_height) is an error.
+  AutoGuess small;
+  small.trimap = cv::Mat(10, 10, CV_8U, cv::Scalar(cv::GC_PR_FGD));
+  SegmentOptions opt;
+  opt.view = "045";
+  try {
+    segmentHair(cv::Mat(20, 20, CV_8UC3, cv::Scalar(0, 0, 0)), StrokeLabels{}, opt, &small);
+    ADD_FAILURE() << "a guess of the wrong size was taken";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("10x10"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("20x20"), std::string::npos) << e.what();
+  }
+  // A damaged face file names itself.
+  const std::string bad_face = (tmp / "bad.yaml").string();
+  writeFileAtomic(bad_face, "face: [1, 2, 3]\n");
+  try {
+    readGuess((tmp / "000.png").string(), bad_face);
+    ADD_FAILURE() << "a three-number face box was read";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(bad_face), std::string::npos) << e.what();
+  }
+  // A picture that is not a packed guess names itself.
+  const std::string not_guess = (tmp / "photo.png").string();
+  writeImage(not_guess, cv::Mat(8, 8, CV_8U, cv::Scalar(200)));
+  try {
+    readGuess(not_guess, (tmp / "000.yaml").string());
+    ADD_FAILURE() << "a grey picture was read as a guess";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(not_guess), std::string::npos) << e.what();
+  }
+  fs::remove_all(tmp);
 }
 
 // The face detector runs only where a face can show: the front half of the circle.

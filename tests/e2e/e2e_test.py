@@ -133,6 +133,9 @@ try:
     # The .fbx (growth mesh + head) takes no strands: it stays cached.
     check("fbx" not in ran and any(n["id"] == "fbx" for n in rep["nodes"]),
           "the fbx node stayed cached")
+    # The automatic first guess takes the photo only: 045's stays cached too.
+    check("guess[045]" not in ran and any(n["id"] == "guess[045]" for n in rep["nodes"]),
+          "guess[045] stayed cached")
 
     # 5. --eval on the capture with its truth: nothing reruns (truth/ is not an input), and
     # OUT/eval.json holds the same figures as hairgraph-eval on the same products.
