@@ -44,8 +44,8 @@ void run(NodeContext& ctx) {
     // A ready mask bypasses GrabCut: a 1 x 1 guess, never read (segment checks sizes).
     g.trimap = cv::Mat(1, 1, CV_8U, cv::Scalar(cv::GC_BGD));
   } else {
-    const cv::Mat photo = scaleToHeight(readImageBgr(ctx.input("image")),
-                                        int(ctx.params().getInt("working_height")));
+    const cv::Mat photo =
+        scaleToHeight(readImageBgr(ctx.input("image")), int(ctx.params().getInt("working_height")));
     ctx.progress(0.1, "photo read");
     g = autoGuess(photo, !ctx.view() || faceMayShow(ctx.view()->azimuth_deg));
   }

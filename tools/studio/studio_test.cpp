@@ -231,8 +231,9 @@ TEST_F(StudioApi, SavingStrokesRerunsOnlyThatViewsSegment) {
   ASSERT_TRUE(r);
   ASSERT_EQ(r->status, 200) << r->body;
   auto j = json::parse(r->body);
-  EXPECT_EQ(j["ran"], json::array({"segment[045]"}));
-  EXPECT_EQ(j["nodes"].size(), 1u);
+  // The first save also makes the view's automatic guess (the photo's; guess node).
+  EXPECT_EQ(j["ran"], json::array({"guess[045]", "segment[045]"}));
+  EXPECT_EQ(j["nodes"].size(), 2u);
   EXPECT_EQ(readFile((dir / "cap/045.strokes.png").string()), strokes);
   auto o = cli->Get(j["overlay"].get<std::string>().c_str());
   ASSERT_TRUE(o);
@@ -245,8 +246,18 @@ TEST_F(StudioApi, SavingStrokesRerunsOnlyThatViewsSegment) {
   r = put("/api/views/045/strokes", strokes, "image/png");
   ASSERT_TRUE(r);
   j = json::parse(r->body);
-  EXPECT_EQ(j["cached"], json::array({"segment[045]"}));
+  EXPECT_EQ(j["cached"], json::array({"guess[045]", "segment[045]"}));
   EXPECT_TRUE(j["ran"].empty());
+  // Other strokes: GrabCut reruns, the guess stays cached.
+  cv::Mat more =
+      cv::imdecode(cv::Mat(1, int(strokes.size()), CV_8UC1, strokes.data()), cv::IMREAD_UNCHANGED);
+  cv::line(more, {240, 140}, {290, 130},
+           more.channels() == 4 ? cv::Scalar(255, 0, 0, 255) : cv::Scalar(255, 0, 0), 8);
+  r = put("/api/views/045/strokes", encode(more, ".png"), "image/png");
+  ASSERT_TRUE(r);
+  j = json::parse(r->body);
+  EXPECT_EQ(j["ran"], json::array({"segment[045]"}));
+  EXPECT_EQ(j["cached"], json::array({"guess[045]"}));
   auto c = json::parse(cli->Get("/api/capture")->body);
   EXPECT_EQ(c["views"][1]["overlay"], true);
   EXPECT_EQ(c["views"][0]["overlay"], false);
