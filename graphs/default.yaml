@@ -82,6 +82,7 @@ nodes:
       growth: pose.growth
       masks: segment.mask
       head: pose.head
+      pose: pose.pose  # depth_max_cm (ours) is measured in template cm
     # Two tests of ours (node defaults; nodes/trace/README.md): depth_max 10 ends tails that
     # turn into the solid core the hull gets below the head; the mask test (mask_views 2,
     # mask_margin 2) ends strands seen off the hair in two views, the head's silhouette
@@ -94,7 +95,13 @@ nodes:
     # strand, F1 @5 mm (segment version 6): short 0.757, bob 0.792 -> 0.815, long 0.516 ->
     # 0.620, wavy 0.657 -> 0.658, curly 0.191 -> 0.193; guides > 2 cm out unchanged
     # (0 / 0 / 0 / 1 / 0).
-    params: { slide_steps: 12, slide_below: 16, theta_max: 60 }
+    # And the depth test in template cm (4.25 cm through the pose's scale) instead of 10
+    # voxels: the grid spans the hair's box, so 10 voxels were 3.1 cm on short and 6.0 cm
+    # on long, where strands from the lowest nape and side roots ran down the hollow between
+    # the neck and the curtain. Every true strand, F1 @5 mm / guides > 2 cm out (main
+    # 6a7aeee): long 0.703 / 4 -> 0.746 / 0, wavy 0.702 / 5 -> 0.710 / 0, curly 0.216 / 2 ->
+    # 0.213 / 2, harolongo 0.535 -> 0.533; short, bob and sintel unchanged.
+    params: { slide_steps: 12, slide_below: 16, theta_max: 60, depth_max_cm: 4.25 }
   trim:
     type: trim
     inputs:

@@ -11,6 +11,7 @@
 #include "hairgraph/mesh.h"
 #include "hairgraph/mesh_roots.h"
 #include "hairgraph/node.h"
+#include "hairgraph/pose.h"
 #include "hairgraph/spec.h"
 #include "hairgraph/strands.h"
 #include "hairgraph/views.h"
@@ -27,14 +28,16 @@ const NodeSpec& spec() {
         "Tracks one guide strand from every growth-mesh vertex (in vertex order) through the 3D "
         "orientation field by the paper's rules 1-7 (section 3.3.1), then smooths it (Iben et al. "
         "2013). Output in the world frame.";
-    n.inputs = {inputPort("grid", port::kGrid, "orientation field: 'orientation' (Vec3f), 'hull'"),
-                inputPort("growth", port::kMesh, "posed growth mesh (world frame), vertex normals"),
-                optionalListInput("masks", port::kMask,
-                                  "hair mask of every view, for the mask test (mask_views)"),
-                optionalInput("cameras", port::kCameras, "view cameras (default: nominal cameras)"),
-                optionalInput("head", port::kMesh,
-                              "posed head (world frame): for the mask test, views that see a point "
-                              "through the head say nothing about it")};
+    n.inputs = {
+        inputPort("grid", port::kGrid, "orientation field: 'orientation' (Vec3f), 'hull'"),
+        inputPort("growth", port::kMesh, "posed growth mesh (world frame), vertex normals"),
+        optionalListInput("masks", port::kMask,
+                          "hair mask of every view, for the mask test (mask_views)"),
+        optionalInput("cameras", port::kCameras, "view cameras (default: nominal cameras)"),
+        optionalInput("head", port::kMesh,
+                      "posed head (world frame): for the mask test, views that see a point "
+                      "through the head say nothing about it"),
+        optionalInput("pose", port::kPose, "head pose (template cm -> world), for depth_max_cm")};
     n.outputs = {outputPort("strands", port::kStrands,
                             "one strand per growth-mesh vertex, root first, world frame", ".hgs")};
     n.params = {
@@ -59,6 +62,10 @@ const NodeSpec& spec() {
         paramSpec("depth_max", ParamType::Float, "10", 0, 1000,
                   "depth test: a strand stops before a point deeper in the hull's hair layer "
                   "(voxels; 0 = off)"),
+        paramSpec("depth_max_cm", ParamType::Float, "0", 0, 1000,
+                  "depth test in template cm (needs `pose`): replaces depth_max, so that the "
+                  "layer is as thick on every subject whatever the grid's voxel (0 = use "
+                  "depth_max)"),
         paramSpec("slide_steps", ParamType::Int, "0", 0, 100000,
                   "depth slide: up to this many steps going too deep are pushed back into the "
                   "hair layer instead of ending the strand (0 = off)"),
@@ -119,6 +126,19 @@ void run(NodeContext& ctx) {
   meshRoots(mesh, roots, normals);
   ctx.progress(0.1, "tracing " + std::to_string(roots.size()) + " strands");
 
+  const double depth_cm = p.getFloat("depth_max_cm");
+  if (depth_cm > 0) {
+    if (!ctx.hasInput("pose"))
+      throw Error("trace: depth_max_cm needs the `pose` input (template cm -> world)");
+    // The world frame is in image pixels (the pose's scale of them make a template cm); the
+    // grid spans the hair's box, so its voxel is larger on long hair than on short.
+    const double scale = readPose(ctx.input("pose")).scale;
+    tp.depth_max = depth_cm * scale / grids.frame.voxel;
+    char m[160];
+    std::snprintf(m, sizeof m, "depth test: %.2f cm = %.2f voxels of %.3f cm", depth_cm,
+                  tp.depth_max, grids.frame.voxel / scale);
+    ctx.progress(0.1, m);
+  }
   const OrientationField field(grids, tp.depth_max > 0);
   TraceStats st;
   const auto t0 = std::chrono::steady_clock::now();
@@ -155,6 +175,6 @@ void run(NodeContext& ctx) {
 }  // namespace
 
 HAIRGRAPH_NODE_ENTRY {
-  static const NodeDescriptor d{kAbiVersion, "trace", 7, &spec, &run};
+  static const NodeDescriptor d{kAbiVersion, "trace", 8, &spec, &run};
   return &d;
 }

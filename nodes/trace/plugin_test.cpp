@@ -9,6 +9,7 @@
 #include "hairgraph/mesh.h"
 #include "hairgraph/node.h"
 #include "hairgraph/node_test_context.h"
+#include "hairgraph/pose.h"
 #include "hairgraph/strands.h"
 
 extern "C" const hairgraph::NodeDescriptor* hairgraph_node_descriptor();
@@ -16,14 +17,11 @@ extern "C" const hairgraph::NodeDescriptor* hairgraph_node_descriptor();
 using namespace hairgraph;
 namespace fs = std::filesystem;
 
-TEST(TracePlugin, OneStrandPerGrowthVertexThroughFiles) {
-  const NodeDescriptor* d = hairgraph_node_descriptor();
-  ASSERT_EQ(d->abi_version, kAbiVersion);
-  ASSERT_STREQ(d->type_name, "trace");
-  const fs::path dir = fs::path(testing::TempDir()) / "trace_plugin";
-  fs::remove_all(dir);
-  TestNodeContext ctx(d->spec(), dir, "trace");
-
+namespace {
+// Writes grid.vdb (straight down inside a 30-voxel box, 1 voxel = 2 world units, the hull
+// everywhere) and growth.obj (a 4 x 4 patch facing +Z near the top, vertex 15 outside the
+// grid) into dir; returns the mesh.
+TriMesh writeDownwardBox(const fs::path& dir) {
   // Field: straight down inside a box (world units: 1 voxel = 2).
   GridSet g;
   g.frame.nx = g.frame.ny = g.frame.nz = 30;
@@ -49,6 +47,19 @@ TEST(TracePlugin, OneStrandPerGrowthVertexThroughFiles) {
   for (auto v : m.vertices()) m.set_normal(v, TriMesh::Normal(0, 0, 1));
   writeMesh((dir / "growth.obj").string(), m);
 
+  return m;
+}
+}  // namespace
+
+TEST(TracePlugin, OneStrandPerGrowthVertexThroughFiles) {
+  const NodeDescriptor* d = hairgraph_node_descriptor();
+  ASSERT_EQ(d->abi_version, kAbiVersion);
+  ASSERT_STREQ(d->type_name, "trace");
+  const fs::path dir = fs::path(testing::TempDir()) / "trace_plugin";
+  fs::remove_all(dir);
+  TestNodeContext ctx(d->spec(), dir, "trace");
+
+  const TriMesh m = writeDownwardBox(dir);
   ctx.setInput("grid", (dir / "grid.vdb").string());
   ctx.setInput("growth", (dir / "growth.obj").string());
   // The hull fills the whole grid: a solid 30-voxel slab is deeper than any hair layer, so
@@ -59,7 +70,7 @@ TEST(TracePlugin, OneStrandPerGrowthVertexThroughFiles) {
   const Strands s = readStrands(ctx.output("strands"));
   ASSERT_EQ(s.count(), 16u);
   for (size_t i = 0; i < 16; ++i) {
-    const auto& p = m.point(vh[i]);
+    const auto& p = m.point(TriMesh::VertexHandle(int(i)));
     EXPECT_NEAR((s.strand(i)[0] - Eigen::Vector3f(p[0], p[1], p[2])).norm(), 0, 1e-4);
     EXPECT_GE(s.size(i), 2u);
   }
@@ -83,4 +94,44 @@ TEST(TracePlugin, OneStrandPerGrowthVertexThroughFiles) {
   EXPECT_EQ(t.size(0), 2u);
   EXPECT_NEAR(t.strand(12)[t.size(12) - 1].y(), 10.f, 0.01f);
   EXPECT_NE(ctx.lastMessage().find(" 11 by depth"), std::string::npos) << ctx.lastMessage();
+}
+
+TEST(TracePlugin, DepthInCentimetresThroughThePoseScale) {
+  const NodeDescriptor* d = hairgraph_node_descriptor();
+  const fs::path dir = fs::path(testing::TempDir()) / "trace_plugin_cm";
+  fs::remove_all(dir);
+  TestNodeContext ctx(d->spec(), dir, "trace");
+  writeDownwardBox(dir);
+  ctx.setInput("grid", (dir / "grid.vdb").string());
+  ctx.setInput("growth", (dir / "growth.obj").string());
+  // Without a pose, centimetres have no meaning: a clear error, not a silent voxel limit.
+  ctx.setParam("depth_max_cm", "5");
+  EXPECT_THROW(d->run(ctx), Error);
+
+  // 4 world units make a template cm and a voxel is 2: 5 cm is 10 voxels, whatever
+  // depth_max says. The strands end where depth_max 10 ends them (root row 3 at y = 10).
+  Pose pose;
+  pose.scale = 4.0;
+  writePose((dir / "pose.yaml").string(), pose);
+  ctx.setInput("pose", (dir / "pose.yaml").string());
+  ctx.setParam("depth_max", "3");
+  d->run(ctx);
+  const Strands cm5 = readStrands(ctx.output("strands"));
+  ctx.setParam("depth_max_cm", "0");
+  ctx.setParam("depth_max", "10");
+  d->run(ctx);
+  const Strands vox10 = readStrands(ctx.output("strands"));
+  ASSERT_EQ(cm5.count(), 16u);
+  ASSERT_EQ(cm5.points.size(), vox10.points.size());
+  for (size_t i = 0; i < cm5.points.size(); ++i)
+    EXPECT_NEAR((cm5.points[i] - vox10.points[i]).norm(), 0, 1e-5);
+  EXPECT_NEAR(cm5.strand(12)[cm5.size(12) - 1].y(), 10.f, 0.01f);
+
+  // 6 cm = 12 voxels: 2 voxels (4 world units) deeper, to within a step (1.5).
+  ctx.setParam("depth_max_cm", "6");
+  d->run(ctx);
+  const Strands cm6 = readStrands(ctx.output("strands"));
+  EXPECT_LE(cm6.strand(12)[cm6.size(12) - 1].y(), 6.01f);
+  EXPECT_GT(cm6.strand(12)[cm6.size(12) - 1].y(), 6.f - 1.5f);
+  EXPECT_NE(ctx.lastMessage().find("by depth"), std::string::npos);
 }
