@@ -1,5 +1,6 @@
 # hairgraph_add_node(NAME name
 #                    SOURCES a.cpp ...      # the algorithm: a static library hairgraph_<name>
+#                                           # (none: the algorithm is in LIBS, e.g. another node's)
 #                    PLUGIN plugin.cpp      # the extern "C" entry point: a MODULE in the plugin dir
 #                    TESTS a_test.cpp ...   # GoogleTest files, one executable <name>_test
 #                    LIBS ...)              # what the algorithm links
@@ -14,15 +15,22 @@ endif()
 function(hairgraph_add_node)
   cmake_parse_arguments(N "" "NAME;PLUGIN" "SOURCES;TESTS;LIBS" ${ARGN})
   set(lib hairgraph_${N_NAME})
-  add_library(${lib} STATIC ${N_SOURCES})
-  target_include_directories(${lib} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(${lib} PUBLIC hairgraph::core ${N_LIBS})
+  if(N_SOURCES)
+    add_library(${lib} STATIC ${N_SOURCES})
+    target_include_directories(${lib} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+    target_link_libraries(${lib} PUBLIC hairgraph::core ${N_LIBS})
+    # PIC: the static library is linked into the plugin, a shared module.
+    set_target_properties(${lib} PROPERTIES CXX_VISIBILITY_PRESET hidden
+                                            VISIBILITY_INLINES_HIDDEN ON POSITION_INDEPENDENT_CODE ON)
+  else()
+    # A node whose algorithm is another node's library (LIBS): nothing of its own to compile.
+    add_library(${lib} INTERFACE)
+    target_include_directories(${lib} INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+    target_link_libraries(${lib} INTERFACE hairgraph::core ${N_LIBS})
+  endif()
   if(TARGET hairgraph_core_modules)
     add_dependencies(${lib} hairgraph_core_modules)  # loaded at run time by core
   endif()
-  # PIC: the static library is linked into the plugin, a shared module.
-  set_target_properties(${lib} PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
-                                          POSITION_INDEPENDENT_CODE ON)
 
   if(N_PLUGIN)
     add_library(hairgraph_node_${N_NAME} MODULE ${N_PLUGIN})

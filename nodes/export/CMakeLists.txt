@@ -13,14 +13,3 @@ target_compile_definitions(export_test PRIVATE
 # new_allocator.h) when the tests build meshes with add_vertex; it is not in our code.
 target_compile_options(export_test PRIVATE -Wno-maybe-uninitialized)
 add_dependencies(export_test hairgraph_node_export)  # the plugin test loads it
-
-# The fbx node (growth mesh + head as .fbx) is a plugin of its own on export's library: it
-# needs no strands, so a rerun after new strokes keeps it cached.
-add_library(hairgraph_node_fbx MODULE fbx_plugin.cpp)
-target_link_libraries(hairgraph_node_fbx PRIVATE hairgraph_export)
-set_target_properties(hairgraph_node_fbx PROPERTIES
-  PREFIX "" OUTPUT_NAME "fbx"
-  LIBRARY_OUTPUT_DIRECTORY ${HAIRGRAPH_PLUGIN_DIR}
-  CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
-set_property(GLOBAL APPEND PROPERTY HAIRGRAPH_PLUGINS hairgraph_node_fbx)
-add_dependencies(export_test hairgraph_node_fbx)  # the plugin test loads it

@@ -1,8 +1,7 @@
-// The export and fbx plugins end to end, with a minimal NodeContext: files in (strands .hgs,
+// The export plugin end to end, with a minimal NodeContext: files in (strands .hgs,
 // pose .yaml, growth and head .obj), every output file out, consistent with each other and
 // read back with core's readers.
 #include "apx.h"
-#include "fbx.h"
 #include "hairgraph/paths.h"
 #include "test_util.h"
 #include "usda.h"
@@ -95,83 +94,4 @@ TEST(ExportPlugin, RunsOnFiles) {
   for (size_t i = 0; i < g.points.size(); ++i) EXPECT_EQ(t.strands.points[i], g.points[i]);
   EXPECT_EQ(readUsda(ctx.output("usda")).strands.offsets, g.offsets);
   EXPECT_EQ(readHairFile(ctx.output("ply")).offsets, g.offsets);
-}
-
-TEST(FbxPlugin, SpecFollowsTheContract) {
-  const NodeDescriptor* d = loadPlugin("fbx");
-  ASSERT_NE(d, nullptr) << dlerror();
-  EXPECT_EQ(d->abi_version, kAbiVersion);
-  EXPECT_STREQ(d->type_name, "fbx");
-  const NodeSpec& s = d->spec();
-  std::vector<std::string> in, out;
-  for (const auto& p : s.inputs) in.push_back(p.name + ":" + p.type + (p.optional ? "?" : ""));
-  for (const auto& p : s.outputs) out.push_back(p.name + p.extension);
-  EXPECT_EQ(in, (std::vector<std::string>{"growth:mesh", "head:mesh?"}));
-  EXPECT_EQ(out, (std::vector<std::string>{"fbx.fbx"}));
-}
-
-// The growth mesh and the head, each as read (vertex order, triangles), in that order; without
-// the head (or with include_head false) the growth mesh alone.
-TEST(FbxPlugin, WritesTheGrowthMeshAndTheHead) {
-  const NodeDescriptor* d = loadPlugin("fbx");
-  ASSERT_NE(d, nullptr) << dlerror();
-  TempDir dir;
-  const TriMesh growth = scalpPatch();
-  writeMesh(dir.file("growth.obj"), growth);
-  TriMesh head = scalpPatch();
-  for (auto v : head.vertices()) head.set_point(v, head.point(v) * 2.0f);
-  writeMesh(dir.file("head.obj"), head);
-  const TriMesh g = readMesh(dir.file("growth.obj")), h = readMesh(dir.file("head.obj"));
-  auto expectMesh = [](const FbxMesh& m, const TriMesh& t, const std::string& name) {
-    EXPECT_EQ(m.name, name);
-    ASSERT_EQ(m.vertices.size(), t.n_vertices());
-    ASSERT_EQ(m.triangles.size(), t.n_faces());
-    for (size_t i = 0; i < m.vertices.size(); ++i) {
-      const auto p = t.point(t.vertex_handle(int(i)));
-      EXPECT_NEAR((m.vertices[i] - Eigen::Vector3d(p[0], p[1], p[2])).norm(), 0.0, 1e-6) << i;
-    }
-  };
-  for (const char* include : {"true", "false"}) {
-    SCOPED_TRACE(include);
-    TestNodeContext ctx(d->spec(), dir.path / include, "fbx");
-    ctx.setParam("include_head", include);
-    ctx.setInput("growth", dir.file("growth.obj"));
-    ctx.setInput("head", dir.file("head.obj"));
-    d->run(ctx);
-    const FbxScene sc = readFbx(ctx.output("fbx"));
-    ASSERT_EQ(sc.meshes.size(), std::string(include) == "true" ? 2u : 1u);
-    expectMesh(sc.meshes[0], g, "growth_mesh");
-    if (sc.meshes.size() == 2) expectMesh(sc.meshes[1], h, "head");
-  }
-  TestNodeContext alone(d->spec(), dir.path / "alone", "fbx");
-  alone.setInput("growth", dir.file("growth.obj"));
-  d->run(alone);
-  EXPECT_EQ(readFbx(alone.output("fbx")).meshes.size(), 1u);
-}
-
-// A damaged mesh on either input is an error naming its file, and no .fbx is written.
-TEST(FbxPlugin, ADamagedMeshIsAnErrorNamingItAndWritesNothing) {
-  const NodeDescriptor* d = loadPlugin("fbx");
-  ASSERT_NE(d, nullptr) << dlerror();
-  TempDir dir;
-  writeMesh(dir.file("growth.obj"), scalpPatch());
-  // A cut-off body, and a header cut off before end_header (which once hung the reader).
-  for (const char* bytes : {"ply\nformat binary_little_endian 1.0\nelement vertex 1000\n"
-                            "property float x\nend_header\n\x01\x02",
-                            "ply\nformat ascii 1.0\nelement vertex 3\nend_he"})
-    for (const char* port : {"growth", "head"}) {
-      SCOPED_TRACE(std::string(port) + " " + bytes);
-      fs::remove(dir.file("broken.ply"));
-      std::ofstream(dir.file("broken.ply")) << bytes;
-      TestNodeContext ctx(d->spec(), dir.path / port, "fbx");
-      ctx.setInput("growth", dir.file(std::string(port) == "growth" ? "broken.ply" : "growth.obj"));
-      if (std::string(port) == "head") ctx.setInput("head", dir.file("broken.ply"));
-      try {
-        d->run(ctx);
-        ADD_FAILURE() << "a damaged mesh was accepted";
-      } catch (const Error& e) {
-        EXPECT_NE(std::string(e.what()).find("broken.ply"), std::string::npos) << e.what();
-      }
-      EXPECT_FALSE(fs::exists(ctx.output("fbx")));
-    }
 }
