@@ -9,6 +9,8 @@
 
 #include <filesystem>
 
+#include <tbb/parallel_invoke.h>
+
 namespace hairgraph {
 namespace {
 
@@ -65,16 +67,20 @@ void run(NodeContext& ctx) {
       msg += " " + views[i].camera.view + " " + std::to_string(h.filled_pixels[i]);
     ctx.progress(0.5, msg);
   }
-  writeGrids(ctx.output("grid"), toGridSet(h));
-
   const std::string dir = ctx.pictureDir();
   std::filesystem::create_directories(dir);
-  writeImage(dir + "/hull_slices.png", slicePicture(h.frame, [&](size_t i) {
-               return h.outer[i]  ? cv::Vec3b(80, 220, 255)
-                      : h.hull[i] ? cv::Vec3b(60, 120, 160)
-                                  : cv::Vec3b(0, 0, 0);
-             }));
-  writeImage(dir + "/hull_projections.png", projectionPicture(h.frame, h.hull));
+  // The two pictures (two PNG encodes) on the other core while the grid file is written
+  // (OpenVDB's writer is serial; hull is on a re-segmenting rerun's serial chain).
+  tbb::parallel_invoke([&] { writeGrids(ctx.output("grid"), toGridSet(h)); },
+                       [&] {
+                         writeImage(dir + "/hull_slices.png", slicePicture(h.frame, [&](size_t i) {
+                                      return h.outer[i]  ? cv::Vec3b(80, 220, 255)
+                                             : h.hull[i] ? cv::Vec3b(60, 120, 160)
+                                                         : cv::Vec3b(0, 0, 0);
+                                    }));
+                         writeImage(dir + "/hull_projections.png",
+                                    projectionPicture(h.frame, h.hull));
+                       });
   ctx.progress(1.0);
 }
 
