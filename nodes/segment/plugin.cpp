@@ -95,6 +95,9 @@ void run(NodeContext& ctx) {
                        });
   const cv::Mat photo = scaleToHeight(original, int(p.getInt("working_height")));
   ctx.progress(0.1, "photo read");
+  // The photo output needs no mask: encoded on the other core while GrabCut runs on one.
+  tbb::task_group photo_out;
+  photo_out.run([&] { writeImage(ctx.output("photo"), photo); });
 
   StrokeLabels labels;
   cv::Mat mask;
@@ -148,12 +151,12 @@ void run(NodeContext& ctx) {
 
   warm.wait();  // a given mask skips GrabCut
   const cv::Mat adjusted = applyBrightness(photo, parseBrightness(p.getString("brightness")));
-  // Four PNG encodes (zlib), two on each core.
+  // Three PNG encodes (zlib) on both cores; the photo's was done beside GrabCut.
   tbb::parallel_invoke(
       [&] { writeImage(ctx.output("mask"), mask); },
       [&] { writeImage(ctx.output("grey"), segmentedGrey(adjusted, mask)); },
-      [&] { writeImage(ctx.output("photo"), photo); },
       [&] { writeImage(ctx.output("overlay"), overlayPicture(adjusted, mask, labels)); });
+  photo_out.wait();
   ctx.progress(1.0);
 }
 

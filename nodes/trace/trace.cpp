@@ -228,23 +228,26 @@ void OrientationField::computeDepth() {
   const double far = 1e12;
   auto source = [&](size_t idx) { return !(hull_[idx] > 0.5f) || (head_ && head_[idx] > 0.5f); };
   const int n = std::max(f.nx, f.nz);
-  std::vector<double> a(n), b(n), col(size_t(f.nx) * f.nz);
-  std::vector<int> v(n);
-  std::vector<double> z(n + 1);
-  for (int j = 0; j < f.ny; ++j) {
-    // Along x for every z row, then along z for every x column: the squared distance.
-    for (int k = 0; k < f.nz; ++k) {
-      for (int i = 0; i < f.nx; ++i) a[i] = source(f.index(i, j, k)) ? 0.0 : far;
-      edt1d(a.data(), b.data(), f.nx, v, z);
-      for (int i = 0; i < f.nx; ++i) col[size_t(k) * f.nx + i] = b[i];
+  // Each horizontal slice on its own (both cores: trace is on a re-segmenting rerun's chain).
+  tbb::parallel_for(tbb::blocked_range<int>(0, f.ny), [&](const tbb::blocked_range<int>& r) {
+    std::vector<double> a(n), b(n), col(size_t(f.nx) * f.nz);
+    std::vector<int> v(n);
+    std::vector<double> z(n + 1);
+    for (int j = r.begin(); j < r.end(); ++j) {
+      // Along x for every z row, then along z for every x column: the squared distance.
+      for (int k = 0; k < f.nz; ++k) {
+        for (int i = 0; i < f.nx; ++i) a[i] = source(f.index(i, j, k)) ? 0.0 : far;
+        edt1d(a.data(), b.data(), f.nx, v, z);
+        for (int i = 0; i < f.nx; ++i) col[size_t(k) * f.nx + i] = b[i];
+      }
+      for (int i = 0; i < f.nx; ++i) {
+        for (int k = 0; k < f.nz; ++k) a[k] = col[size_t(k) * f.nx + i];
+        edt1d(a.data(), b.data(), f.nz, v, z);
+        for (int k = 0; k < f.nz; ++k)
+          depth_[f.index(i, j, k)] = float(std::sqrt(std::min(b[k], far)));
+      }
     }
-    for (int i = 0; i < f.nx; ++i) {
-      for (int k = 0; k < f.nz; ++k) a[k] = col[size_t(k) * f.nx + i];
-      edt1d(a.data(), b.data(), f.nz, v, z);
-      for (int k = 0; k < f.nz; ++k)
-        depth_[f.index(i, j, k)] = float(std::sqrt(std::min(b[k], far)));
-    }
-  }
+  });
   // Outside the grid counts as a source, so the slice border is at most its distance.
   for (int k = 0; k < f.nz; ++k)
     for (int j = 0; j < f.ny; ++j)
