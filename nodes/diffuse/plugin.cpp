@@ -104,18 +104,23 @@ void run(NodeContext& ctx) {
   out.vectors["orientation"] = r.orientation;
   out.scalars["known"] = std::vector<float>(r.known.begin(), r.known.end());
   out.scalars["inside_head"] = std::vector<float>(r.inside_head.begin(), r.inside_head.end());
-  writeGrids(ctx.output("grid"), out);
-
   const std::string dir = ctx.pictureDir();
   std::filesystem::create_directories(dir);
-  writeImage(dir + "/diffuse_slices.png", slicePicture(grid.frame, [&](size_t i) {
-               const auto& o = r.orientation[i];
-               if (r.inside_head[i] && !r.known[i]) return cv::Vec3b(90, 90, 140);
-               if (o.squaredNorm() > 0)
-                 return cv::Vec3b(uint8_t(255 * std::abs(o.z())), uint8_t(255 * std::abs(o.y())),
-                                  uint8_t(255 * std::abs(o.x())));
-               return cv::Vec3b(0, 0, 0);
-             }));
+  // The picture on the other core while the grid file is written (OpenVDB's writer is serial).
+  tbb::parallel_invoke([&] { writeGrids(ctx.output("grid"), out); },
+                       [&] {
+                         writeImage(dir + "/diffuse_slices.png",
+                                    slicePicture(grid.frame, [&](size_t i) {
+                                      const auto& o = r.orientation[i];
+                                      if (r.inside_head[i] && !r.known[i])
+                                        return cv::Vec3b(90, 90, 140);
+                                      if (o.squaredNorm() > 0)
+                                        return cv::Vec3b(uint8_t(255 * std::abs(o.z())),
+                                                         uint8_t(255 * std::abs(o.y())),
+                                                         uint8_t(255 * std::abs(o.x())));
+                                      return cv::Vec3b(0, 0, 0);
+                                    }));
+                       });
   ctx.progress(1.0);
 }
 

@@ -130,20 +130,26 @@ void run(NodeContext& ctx) {
   out.scalars["outer"] = outer;
   out.scalars["confidence"] = r.confidence;
   out.vectors["orientation"] = r.orientation;
-  writeGrids(ctx.output("grid"), out);
-
   const std::string dir = ctx.pictureDir();
   std::filesystem::create_directories(dir);
   const auto& hull = out.scalars["hull"];
-  // Outer voxels are rarely on the mid slices: show, per column, the first oriented voxel
-  // seen from each side through a slab picture; simplest honest picture: mid slices.
-  writeImage(dir + "/orient3d_slices.png", slicePicture(grid.frame, [&](size_t i) {
-               const auto& o = r.orientation[i];
-               if (o.squaredNorm() > 0)
-                 return cv::Vec3b(uint8_t(255 * std::abs(o.z())), uint8_t(255 * std::abs(o.y())),
-                                  uint8_t(255 * std::abs(o.x())));
-               return hull[i] > 0.5f ? cv::Vec3b(50, 50, 50) : cv::Vec3b(0, 0, 0);
-             }));
+  // The picture on the other core while the grid file is written (OpenVDB's writer is
+  // serial; orient3d is on a re-segmenting rerun's serial chain).
+  tbb::parallel_invoke([&] { writeGrids(ctx.output("grid"), out); },
+                       [&] {
+                         // Outer voxels are rarely on the mid slices: show, per column, the
+                         // first oriented voxel seen from each side through a slab picture;
+                         // simplest honest picture: mid slices.
+                         writeImage(
+                             dir + "/orient3d_slices.png", slicePicture(grid.frame, [&](size_t i) {
+                               const auto& o = r.orientation[i];
+                               if (o.squaredNorm() > 0)
+                                 return cv::Vec3b(uint8_t(255 * std::abs(o.z())),
+                                                  uint8_t(255 * std::abs(o.y())),
+                                                  uint8_t(255 * std::abs(o.x())));
+                               return hull[i] > 0.5f ? cv::Vec3b(50, 50, 50) : cv::Vec3b(0, 0, 0);
+                             }));
+                       });
   ctx.progress(1.0);
 }
 
