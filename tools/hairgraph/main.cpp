@@ -1,6 +1,7 @@
 // hairgraph: run graphs of node plugins, explain what would run, list node types, manage
 // the cache.
 #include <dlfcn.h>
+#include <malloc.h>
 
 #include <CLI/CLI.hpp>
 #include <filesystem>
@@ -135,6 +136,17 @@ std::string humanBytes(unsigned long long b) {
   return buf;
 }
 
+/// A run allocates and frees many image- and grid-sized buffers (1-10 MB) on every thread.
+/// glibc maps each one fresh (and hands its pages back when freed) once its dynamic mmap
+/// threshold is below that size, and trims freed heap tops: every such buffer is page-faulted
+/// in again (80 k minor faults, 0.2 s of kernel time in samples/bob's one-view rerun). Keeping
+/// buffers under 32 MB on the heap and freed memory in the process up to 512 MB halves that.
+/// Only speed: no result depends on it. Not for the studio, a long-lived process.
+void keepFreedBuffers() {
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TRIM_THRESHOLD, 512 << 20);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -219,6 +231,7 @@ int main(int argc, char** argv) {
   try {
     if (*run) {
       if (plain) opt.progress = 0;
+      keepFreedBuffers();
       RunResult r = runGraph(opt, std::cerr);
       if (r.exit_code == 0 && score)
         return extra<decltype(&hairgraph_cli_eval)>("hairgraph_cli_eval")(&opt);
