@@ -130,8 +130,9 @@ test('stroke editor: draw, save, only that view is re-segmented, then build hair
   await page.click('#save');
   await page.waitForFunction(() => window.studio.lastSave, null, { timeout: 120_000 });
   const saved = await page.evaluate(() => window.studio.lastSave);
-  assert.deepEqual(saved.ran, ['segment[045]']);
-  assert.equal(saved.nodes.length, 1, 'only segment[045] took part');
+  // The first save also makes the view's automatic guess (the guess node: photo only).
+  assert.deepEqual(saved.ran, ['guess[045]', 'segment[045]']);
+  assert.equal(saved.nodes.length, 2, "only 045's guess and segment took part");
   assert.notEqual(sha(strokesFile), before, 'the strokes file changed');
   assert.ok(fs.existsSync(path.join(studio.out, 'pictures/masks/045.png')), 'the new mask overlay exists');
   for (const v of ['000', '090', '135', '180', '225', '270', '315'])
