@@ -7,6 +7,12 @@ hairgraph_add_node(NAME segment
 add_dependencies(segment_test hairgraph_node_segment)  # the plugin test loads the plugin
 add_dependencies(hairgraph_node_segment hairgraph_dlib_models)  # loads the decoded detector
 
+# The Lab lattice's first build, cancelled midway: a process of its own (lab_cancel_test.cpp).
+add_executable(lab_cancel_test lab_cancel_test.cpp)
+target_link_libraries(lab_cancel_test PRIVATE hairgraph_segment GTest::gtest_main)
+gtest_discover_tests(lab_cancel_test WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 60
+                     PROPERTIES LABELS segment)
+
 # Segmentation on views rendered by tools/synth's library (the curly capture's profiles).
 add_executable(segment_capture_test segment_capture_test.cpp)
 target_link_libraries(segment_capture_test PRIVATE hairgraph_segment hairgraph_synth GTest::gtest_main)

@@ -73,7 +73,13 @@ Tables buildTables() {
     return t > lthresh ? cv::cbrt(t) : cv::mulAdd(t, lscale, lbias);
   };
   std::vector<int16_t> prev(size_t(kLutDim) * kLutDim * kLutDim * 3);
-  tbb::parallel_for(0, kLutDim, [&](int p) {
+  // One thread, no TBB: this runs inside tables()'s static initialisation, often in segment's
+  // background task. When segment then threw (bad strokes), the task group's cancellation
+  // reached a parallel_for here, which returned with part of the lattice unset, and that
+  // damaged lattice served every later segment of the process: wrong masks, silently (seen as
+  // SegmentPlugin.GuessNodeGivesTheSameMask failing after the bad-input tests; a studio
+  // session would keep it). Serial, the build cannot be cut short; it runs once per process.
+  for (int p = 0; p < kLutDim; ++p) {
     for (int q = 0; q < kLutDim; ++q)
       for (int r = 0; r < kLutDim; ++r) {
         // p, q, r are the blue, green and red lattice coordinates (OpenCV's scaledCoeffs
@@ -92,7 +98,7 @@ Tables buildTables() {
         prev[idx + 1] = int16_t(cvRound(lbase * (a + f128) / f256));
         prev[idx + 2] = int16_t(cvRound(lbase * (b + f128) / f256));
       }
-  });
+  }
   Tables t;
   t.lut.resize(size_t(kLutDim) * kLutDim * kLutDim * 3 * 8);
   for (int p = 0; p < kLutDim; ++p)
