@@ -15,7 +15,6 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
-#include <cstring>
 #include <fstream>
 #include <memory>
 #include <mutex>
@@ -25,13 +24,6 @@
 #include <vector>
 
 namespace hairgraph {
-
-namespace detail {
-bool& openMeshOnly() {
-  static bool only = false;
-  return only;
-}
-}  // namespace detail
 
 namespace {
 
@@ -233,82 +225,6 @@ void checkOffBody(const std::string& path) {
 
 namespace {
 
-/// The binary PLY that writeMesh writes (the posed head, 27 k vertices: OpenMesh's reader
-/// spends ~0.06 s on it in diffuse, on a re-segmenting rerun's serial chain), read straight
-/// into `mesh` with the calls OpenMesh's reader makes (ImporterT: add_vertex, set_normal,
-/// set_texcoord2D in file order, then add_face per triangle), so the mesh is the same. Only
-/// this exact layout: little-endian float x y z [nx ny nz] [u v], faces "list uchar int
-/// vertex_indices" of triangles, nothing else; false (mesh untouched) for anything else or
-/// anything OpenMesh's reader would treat specially (a bad index, a repeated vertex, a face
-/// the mesh refuses), which then goes to OpenMesh.
-bool readOwnBinaryPly(const std::string& path, TriMesh& mesh, bool& has_normals) {
-  const uint16_t probe = 1;
-  if (*reinterpret_cast<const uint8_t*>(&probe) != 1) return false;  // big-endian host
-  std::string bytes;
-  try {
-    bytes = readFile(path);
-  } catch (const Error&) {
-    return false;
-  }
-  size_t pos = 0;
-  auto line = [&](std::string& out) {
-    const size_t end = bytes.find('\n', pos);
-    if (end == std::string::npos) return false;
-    out = bytes.substr(pos, end - pos);
-    pos = end + 1;
-    return true;
-  };
-  std::string l;
-  if (!line(l) || l != "ply" || !line(l) || l != "format binary_little_endian 1.0") return false;
-  if (!line(l) || l.rfind("element vertex ", 0) != 0) return false;
-  char* endp = nullptr;
-  const long long nv = std::strtoll(l.c_str() + 15, &endp, 10);
-  if (*endp != '\0' || nv <= 0 || nv > (1LL << 30)) return false;
-  std::vector<std::string> props;
-  while (line(l) && l.rfind("property float ", 0) == 0) props.push_back(l.substr(15));
-  const std::vector<std::string> xyz = {"x", "y", "z"}, xyzn = {"x", "y", "z", "nx", "ny", "nz"},
-                                 xyzuv = {"x", "y", "z", "u", "v"},
-                                 all = {"x", "y", "z", "nx", "ny", "nz", "u", "v"};
-  if (props != xyz && props != xyzn && props != xyzuv && props != all) return false;
-  const bool normals = props.size() == 6 || props.size() == 8;
-  const bool uv = props.size() == 5 || props.size() == 8;
-  if (l.rfind("element face ", 0) != 0) return false;
-  const long long nf = std::strtoll(l.c_str() + 13, &endp, 10);
-  if (*endp != '\0' || nf <= 0 || nf > (1LL << 30)) return false;
-  if (!line(l) || l != "property list uchar int vertex_indices" || !line(l) || l != "end_header")
-    return false;
-  const size_t stride = 4 * props.size(), face_bytes = 1 + 3 * 4;
-  if (bytes.size() - pos != size_t(nv) * stride + size_t(nf) * face_bytes) return false;
-  const char* p = bytes.data() + pos;
-  auto f32 = [&](size_t k) {
-    float f;
-    std::memcpy(&f, p + 4 * k, 4);
-    return f;
-  };
-  TriMesh m;
-  m.reserve(size_t(nv), 3 * size_t(nv), size_t(nf));
-  for (long long i = 0; i < nv; ++i, p += stride) {
-    const auto vh = m.add_vertex(TriMesh::Point(double(f32(0)), double(f32(1)), double(f32(2))));
-    if (normals) m.set_normal(vh, TriMesh::Normal(double(f32(3)), double(f32(4)), double(f32(5))));
-    if (uv) m.set_texcoord2D(vh, TriMesh::TexCoord2D(f32(normals ? 6 : 3), f32(normals ? 7 : 4)));
-  }
-  std::vector<TriMesh::VertexHandle> face(3);
-  for (long long i = 0; i < nf; ++i, p += face_bytes) {
-    if (uint8_t(p[0]) != 3) return false;
-    for (int k = 0; k < 3; ++k) {
-      int32_t idx;
-      std::memcpy(&idx, p + 1 + 4 * k, 4);
-      if (idx < 0 || idx >= nv) return false;
-      face[size_t(k)] = TriMesh::VertexHandle(idx);
-    }
-    if (face[0] == face[1] || face[0] == face[2] || face[1] == face[2]) return false;
-    if (!m.add_face(face).is_valid()) return false;  // non-manifold: OpenMesh splits it
-  }
-  mesh = std::move(m);
-  has_normals = normals;
-  return true;
-}
-
 // Callers hold openMeshIo().
 TriMesh readMeshFile(const std::string& path) {
   const std::string ext = detail::lowerExt(path);
@@ -319,20 +235,16 @@ TriMesh readMeshFile(const std::string& path) {
   if (ext == "off") checkOffBody(path);
   quietLog();
   TriMesh mesh;
-  bool has_normals = false;
-  if (!(ext == "ply" && !detail::openMeshOnly() && readOwnBinaryPly(path, mesh, has_normals))) {
-    OpenMesh::IO::Options opt;
-    opt += OpenMesh::IO::Options::VertexNormal;
-    opt += OpenMesh::IO::Options::VertexTexCoord;
-    bool ok = false;
-    try {
-      ok = OpenMesh::IO::read_mesh(mesh, path, opt);
-    } catch (const std::exception& e) {
-      throw Error(path + ": cannot read mesh: " + e.what());
-    }
-    if (!ok) throw Error(path + ": cannot read mesh (damaged or not a mesh)");
-    has_normals = opt.check(OpenMesh::IO::Options::VertexNormal);
+  OpenMesh::IO::Options opt;
+  opt += OpenMesh::IO::Options::VertexNormal;
+  opt += OpenMesh::IO::Options::VertexTexCoord;
+  bool ok = false;
+  try {
+    ok = OpenMesh::IO::read_mesh(mesh, path, opt);
+  } catch (const std::exception& e) {
+    throw Error(path + ": cannot read mesh: " + e.what());
   }
+  if (!ok) throw Error(path + ": cannot read mesh (damaged or not a mesh)");
   if (mesh.n_vertices() == 0 || mesh.n_faces() == 0)
     throw Error(path + ": mesh has no vertices or no faces");
   for (auto v : mesh.vertices()) {
@@ -342,7 +254,7 @@ TriMesh readMeshFile(const std::string& path) {
   }
   // OpenMesh's TriMesh triangulates polygons as they are added.
   mesh.update_face_normals();
-  if (!has_normals) mesh.update_vertex_normals();
+  if (!opt.check(OpenMesh::IO::Options::VertexNormal)) mesh.update_vertex_normals();
   return mesh;
 }
 

@@ -4,7 +4,6 @@
 #include "hairgraph/mesh.h"
 #include "hairgraph/mesh_roots.h"
 
-#include "hairgraph/fs.h"
 #include "hairgraph/node.h"
 #include "test_util.h"
 
@@ -55,86 +54,6 @@ TEST(Mesh, RoundTripObjAndPly) {
       EXPECT_NE(header.find("format binary_little_endian"), std::string::npos);
     }
   }
-}
-
-namespace {
-
-/// Every vertex, normal, texture coordinate (`uv`: the file has them; OpenMesh leaves them
-/// uninitialised otherwise), face and halfedge link the same, bit for bit.
-void expectSameMesh(const TriMesh& a, const TriMesh& b, const std::string& what, bool uv) {
-  ASSERT_EQ(a.n_vertices(), b.n_vertices()) << what;
-  ASSERT_EQ(a.n_faces(), b.n_faces()) << what;
-  ASSERT_EQ(a.n_halfedges(), b.n_halfedges()) << what;
-  size_t differ = 0;
-  for (unsigned i = 0; i < a.n_vertices(); ++i) {
-    const auto va = a.vertex_handle(i), vb = b.vertex_handle(i);
-    differ += a.point(va) != b.point(vb) || a.normal(va) != b.normal(vb) ||
-              (uv && a.texcoord2D(va) != b.texcoord2D(vb)) ||
-              a.halfedge_handle(va).idx() != b.halfedge_handle(vb).idx();
-  }
-  for (unsigned i = 0; i < a.n_faces(); ++i) {
-    const auto fa = a.face_handle(i), fb = b.face_handle(i);
-    differ +=
-        a.normal(fa) != b.normal(fb) || a.halfedge_handle(fa).idx() != b.halfedge_handle(fb).idx();
-  }
-  for (unsigned i = 0; i < a.n_halfedges(); ++i) {
-    const auto ha = a.halfedge_handle(int(i)), hb = b.halfedge_handle(int(i));
-    differ += a.to_vertex_handle(ha).idx() != b.to_vertex_handle(hb).idx() ||
-              a.next_halfedge_handle(ha).idx() != b.next_halfedge_handle(hb).idx() ||
-              a.face_handle(ha).idx() != b.face_handle(hb).idx();
-  }
-  EXPECT_EQ(differ, 0u) << what;
-}
-
-/// readMesh of `path` through OpenMesh's reader alone (a copy: readMesh remembers files).
-TriMesh readWithOpenMesh(const std::string& path, const std::string& copy) {
-  std::filesystem::copy_file(path, copy, std::filesystem::copy_options::overwrite_existing);
-  detail::openMeshOnly() = true;
-  TriMesh m;
-  try {
-    m = readMesh(copy);
-  } catch (...) {
-    detail::openMeshOnly() = false;
-    throw;
-  }
-  detail::openMeshOnly() = false;
-  return m;
-}
-
-}  // namespace
-
-// The binary PLY writeMesh writes (the posed head) is read without OpenMesh's reader into the
-// same mesh; a PLY of another layout (a quad) goes to OpenMesh and is the same too.
-TEST(Mesh, OwnBinaryPlyReaderGivesOpenMeshsMesh) {
-  detail::TempDir d;
-  const std::string p = std::string(HAIRGRAPH_SOURCE_DIR) + "/assets/ict/head.obj";
-  if (!std::ifstream(p)) GTEST_SKIP() << "no " << p;
-  TriMesh head = readMesh(p);
-  // Posed like pose's output: moved and scaled, through doubles.
-  for (auto v : head.vertices()) head.set_point(v, head.point(v) * 7.25 + TriMesh::Point(3, -2, 1));
-  writeMesh(d.file("head.ply"), head);
-  const TriMesh own = readMesh(d.file("head.ply"));
-  EXPECT_GT(own.n_faces(), 1000u);
-  expectSameMesh(own, readWithOpenMesh(d.file("head.ply"), d.file("head_om.ply")), "posed head",
-                 true);
-
-  // A quad and a triangle, no normals or texture coordinates: OpenMesh triangulates it.
-  std::string ply =
-      "ply\nformat binary_little_endian 1.0\nelement vertex 5\nproperty float x\n"
-      "property float y\nproperty float z\nelement face 2\n"
-      "property list uchar int vertex_indices\nend_header\n";
-  const float xyz[15] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0, 2, 0.5f, 0.25f};
-  ply.append(reinterpret_cast<const char*>(xyz), sizeof xyz);
-  auto face = [&](std::vector<int32_t> idx) {
-    ply.push_back(char(idx.size()));
-    ply.append(reinterpret_cast<const char*>(idx.data()), 4 * idx.size());
-  };
-  face({0, 1, 2, 3});
-  face({1, 4, 2});
-  writeFileAtomic(d.file("quad.ply"), ply);
-  const TriMesh quad = readMesh(d.file("quad.ply"));
-  EXPECT_EQ(quad.n_faces(), 3u);
-  expectSameMesh(quad, readWithOpenMesh(d.file("quad.ply"), d.file("quad_om.ply")), "quad", false);
 }
 
 TEST(Mesh, TemplateHeadReads) {

@@ -21,12 +21,6 @@ using TriMesh = OpenMesh::TriMesh_ArrayKernelT<MeshTraits>;
 /// Reads OBJ/PLY/OFF; polygons are triangulated; normals computed when absent.
 /// Throws Error naming the file on failure.
 TriMesh readMesh(const std::string& path);
-namespace detail {
-/// Tests only: true makes readMesh read every PLY through OpenMesh's reader, which the binary
-/// PLY that writeMesh writes otherwise skips (the same mesh, read 10x faster). Not for
-/// concurrent use with readMesh.
-bool& openMeshOnly();
-}  // namespace detail
 /// Writes OBJ/PLY by extension, with vertex normals (recomputed when they are not unit
 /// vectors, e.g. never set on a mesh built in code) and texture coordinates when they look
 /// set (all finite, |uv| <= 1000, not all zero; OpenMesh leaves unset ones uninitialised).
