@@ -18,15 +18,4 @@ add_executable(segment_capture_test segment_capture_test.cpp)
 target_link_libraries(segment_capture_test PRIVATE hairgraph_segment hairgraph_synth GTest::gtest_main)
 gtest_discover_tests(segment_capture_test WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 60
                      PROPERTIES LABELS segment)
-
-# The guess node (the automatic first guess of a photo) is a plugin of its own on segment's
-# library: it needs no strokes, so a rerun after new strokes keeps it cached.
-add_library(hairgraph_node_guess MODULE guess_plugin.cpp)
-target_link_libraries(hairgraph_node_guess PRIVATE hairgraph_segment)
-set_target_properties(hairgraph_node_guess PROPERTIES
-  PREFIX "" OUTPUT_NAME "guess"
-  LIBRARY_OUTPUT_DIRECTORY ${HAIRGRAPH_PLUGIN_DIR}
-  CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
-set_property(GLOBAL APPEND PROPERTY HAIRGRAPH_PLUGINS hairgraph_node_guess)
-add_dependencies(hairgraph_node_guess hairgraph_dlib_models)  # loads the decoded detector
-add_dependencies(segment_test hairgraph_node_guess)  # the plugin test loads it
+add_dependencies(segment_test hairgraph_node_guess)  # the plugin test loads guess.so too
