@@ -221,10 +221,6 @@ void checkOffBody(const std::string& path) {
   }
 }
 
-}  // namespace
-
-namespace {
-
 // Callers hold openMeshIo().
 TriMesh readMeshFile(const std::string& path) {
   const std::string ext = detail::lowerExt(path);

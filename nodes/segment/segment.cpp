@@ -361,6 +361,15 @@ cv::Mat offHairColour(const cv::Mat& bgr, const cv::Mat& hair_samples, const cv:
 /// hair when at least half of it is covered. GrabCut's smoothness gives the hair the sparse
 /// strands (and strand shadows) next to it. Only removes: adding pixels took shadowed skin
 /// beside the hair (measured on the synthetic short, bob and long captures, see README).
+/// Linear-light copy of an 8-bit image (colours mix linearly there).
+cv::Mat linearLight(const cv::Mat& bgr) {
+  cv::Mat lut(1, 256, CV_32F);
+  for (int i = 0; i < 256; ++i) lut.at<float>(i) = float(std::pow(i / 255.0, 2.2));
+  cv::Mat lin;
+  cv::LUT(bgr, lut, lin);
+  return lin;
+}
+
 cv::Mat refineByCoverage(const cv::Mat& bgr, const cv::Mat& mask, const cv::Mat& keep,
                          cv::Mat* alpha_out) {
   cv::Mat out = mask >= 128;
@@ -374,10 +383,8 @@ cv::Mat refineByCoverage(const cv::Mat& bgr, const cv::Mat& mask, const cv::Mat&
     if (alpha_out) *alpha_out = alpha;
     return out;
   }
-  cv::Mat lut(1, 256, CV_32F);
-  for (int i = 0; i < 256; ++i) lut.at<float>(i) = float(std::pow(i / 255.0, 2.2));
-  cv::Mat lin, smooth;
-  cv::LUT(bgr(roi), lut, lin);  // to linear light, where colours mix linearly
+  const cv::Mat lin = linearLight(bgr(roi));
+  cv::Mat smooth;
   cv::GaussianBlur(lin, smooth, cv::Size(0, 0), kCoverageBlur);
   const cv::Mat kcore = cv::getStructuringElement(
       cv::MORPH_ELLIPSE, cv::Size(2 * kCoverageCore + 1, 2 * kCoverageCore + 1));
@@ -414,15 +421,6 @@ cv::Mat refineByCoverage(const cv::Mat& bgr, const cv::Mat& mask, const cv::Mat&
   if (!keep.empty()) out.setTo(255, keep & (mask >= 128));
   if (alpha_out) *alpha_out = alpha;
   return out;
-}
-
-/// Linear-light copy of an 8-bit image (colours mix linearly there).
-cv::Mat linearLight(const cv::Mat& bgr) {
-  cv::Mat lut(1, 256, CV_32F);
-  for (int i = 0; i < 256; ++i) lut.at<float>(i) = float(std::pow(i / 255.0, 2.2));
-  cv::Mat lin;
-  cv::LUT(bgr, lut, lin);
-  return lin;
 }
 
 namespace detail {
