@@ -480,6 +480,44 @@ Eigen::Vector3f bendTowardGravity(const Eigen::Vector3f& n, double bend_deg) {
   return (float(std::cos(b)) * n + float(std::sin(b)) * t.normalized()).normalized();
 }
 
+Eigen::Vector3f hullNormal(const GridFrame& f, const std::vector<uint8_t>& in_hull, int x, int y,
+                           int z) {
+  Eigen::Vector3f n = Eigen::Vector3f::Zero();
+  constexpr int r = 2;
+  for (int c = z - r; c <= z + r; ++c)
+    for (int b = y - r; b <= y + r; ++b)
+      for (int a = x - r; a <= x + r; ++a)
+        if (!f.inside(a, b, c) || !in_hull[f.index(a, b, c)])
+          n += Eigen::Vector3f(float(a - x), float(b - y), float(c - z));
+  return n.squaredNorm() > 1e-6f ? Eigen::Vector3f(n.normalized()) : Eigen::Vector3f::Zero();
+}
+
+namespace {
+
+/// An observed direction with `p.flatten` of its component along the hull's normal removed
+/// where it lies within `p.flatten_deg` of the surface (and near the head, `p.flatten_near`).
+Eigen::Vector3f flattenOnHull(const GridFrame& f, const std::vector<uint8_t>& in_hull,
+                              const std::vector<uint8_t>& inside_head, size_t i,
+                              const Eigen::Vector3f& d, const DiffuseParams& p) {
+  const int x = int(i % size_t(f.nx)), y = int((i / size_t(f.nx)) % size_t(f.ny)),
+            z = int(i / (size_t(f.nx) * f.ny));
+  const int r = p.flatten_near;
+  bool near = r <= 0;
+  for (int c = z - r; !near && c <= z + r; ++c)
+    for (int b = y - r; !near && b <= y + r; ++b)
+      for (int a = x - r; !near && a <= x + r; ++a)
+        near = f.inside(a, b, c) && inside_head[f.index(a, b, c)];
+  if (!near) return d;
+  const Eigen::Vector3f n = hullNormal(f, in_hull, x, y, z);
+  const float dn = d.dot(n);
+  if (n.squaredNorm() == 0 || !(std::abs(dn) < std::sin(float(p.flatten_deg * M_PI / 180.0))))
+    return d;
+  const Eigen::Vector3f e = d - float(p.flatten) * dn * n;
+  return e.squaredNorm() > 1e-6f ? Eigen::Vector3f(e.normalized()) : d;
+}
+
+}  // namespace
+
 DiffuseResult diffuseOrientation(const GridFrame& f, const std::vector<float>& hull,
                                  const std::vector<Eigen::Vector3f>& orientation,
                                  const TriMesh& growth, const TriMesh& head,
@@ -512,9 +550,10 @@ DiffuseResult diffuseOrientation(const GridFrame& f, const std::vector<float>& h
   res.known.assign(f.size(), 0);
   for (size_t i = 0; i < f.size(); ++i) {
     Eigen::Vector3f d = Eigen::Vector3f::Zero();
-    if (in_hull[i] && orientation[i].squaredNorm() > 0)
+    if (in_hull[i] && orientation[i].squaredNorm() > 0) {
       d = orientation[i].normalized();
-    else if (res.growth[i])
+      if (p.flatten > 0) d = flattenOnHull(f, in_hull, res.inside_head, i, d, p);
+    } else if (res.growth[i])
       d = bendTowardGravity(gn[i], p.growth_bend_deg);
     if (d.squaredNorm() > 0) {
       label[i] = kKnown;

@@ -61,7 +61,19 @@ struct DiffuseParams {
   /// scalp (0 = the normal, the paper; 90 = along the scalp, downhill). The node's default is
   /// 45; the struct keeps the paper's 0.
   double growth_bend_deg = 0;
+  /// Observed voxels (ours; 0 = off, the paper): this fraction of the direction's component
+  /// along the hull's outward normal is removed where the direction lies within
+  /// `flatten_deg` of the hull's surface, so that the field runs along the hair's outside
+  /// instead of out of it; only within `flatten_near` voxels of the head (0 = everywhere).
+  double flatten = 0;
+  double flatten_deg = 45;
+  int flatten_near = 0;
 };
+
+/// The hull's outward normal at voxel (i, j, k): the mean offset of the voxels outside
+/// `in_hull` (or outside the grid) within 2 voxels; zero when there are none.
+Eigen::Vector3f hullNormal(const GridFrame& frame, const std::vector<uint8_t>& in_hull, int i,
+                           int j, int k);
 
 /// A growth voxel's direction: the unit normal n turned by `bend_deg` toward (0,-1,0)'s
 /// component along the surface; n itself where that component vanishes (crown, chin).

@@ -375,3 +375,48 @@ TEST(Diffuse, HairCombedDownOverTheHeadNeedsBentGrowthVoxels) {
   EXPECT_GT(paper_err, 75.0);
   EXPECT_LT(bent_err, 45.0);
 }
+
+TEST(Diffuse, FlattenTurnsObservedVoxelsAlongTheHull) {
+  // A slab of hull (y in [4, 9]) across the grid; its top voxels observed 30 deg out of it.
+  const GridFrame f = boxFrame(24, 14, 24);
+  std::vector<float> hull(f.size(), 0.f);
+  std::vector<Eigen::Vector3f> orient(f.size(), Eigen::Vector3f::Zero());
+  const Eigen::Vector3f out(float(std::cos(M_PI / 6)), float(std::sin(M_PI / 6)), 0.f);
+  for (int k = 0; k < f.nz; ++k)
+    for (int j = 4; j <= 9; ++j)
+      for (int i = 0; i < f.nx; ++i) {
+        hull[f.index(i, j, k)] = 1.f;
+        if (j == 9) orient[f.index(i, j, k)] = out;
+      }
+  EXPECT_LT(angleDeg(hullNormal(f, std::vector<uint8_t>(hull.begin(), hull.end()), 12, 9, 12),
+                     Eigen::Vector3f(0, 1, 0)),
+            1e-3);
+  const size_t mid = f.index(12, 9, 12);
+  DiffuseParams p;
+  DiffuseResult off = diffuseOrientation(f, hull, orient, TriMesh(), TriMesh(), p);
+  EXPECT_NEAR(angleDeg(off.orientation[mid], Eigen::Vector3f(1, 0, 0)), 30.0, 1e-3);
+  p.flatten = 1;
+  DiffuseResult on = diffuseOrientation(f, hull, orient, TriMesh(), TriMesh(), p);
+  EXPECT_LT(angleDeg(on.orientation[mid], Eigen::Vector3f(1, 0, 0)), 1e-3);
+  // The interior, diffused from the top and free at the bottom, follows the flattened top
+  // (within the grid's edges, where the normal tilts out of the grid's sides).
+  EXPECT_GT(angleDeg(off.orientation[f.index(12, 6, 12)], Eigen::Vector3f(1, 0, 0)), 29.0);
+  EXPECT_LT(angleDeg(on.orientation[f.index(12, 6, 12)], Eigen::Vector3f(1, 0, 0)), 2.0);
+  p.flatten = 0.5;
+  DiffuseResult half = diffuseOrientation(f, hull, orient, TriMesh(), TriMesh(), p);
+  EXPECT_NEAR(angleDeg(half.orientation[mid], Eigen::Vector3f(1, 0, 0)),
+              std::atan(0.5 * std::tan(M_PI / 6)) * 180 / M_PI, 1e-2);
+  // Steeper than flatten_deg (30 > 20): left as observed. Far from any head: left as observed.
+  p.flatten = 1;
+  p.flatten_deg = 20;
+  EXPECT_NEAR(
+      angleDeg(diffuseOrientation(f, hull, orient, TriMesh(), TriMesh(), p).orientation[mid],
+               Eigen::Vector3f(1, 0, 0)),
+      30.0, 1e-3);
+  p.flatten_deg = 45;
+  p.flatten_near = 3;
+  EXPECT_NEAR(
+      angleDeg(diffuseOrientation(f, hull, orient, TriMesh(), TriMesh(), p).orientation[mid],
+               Eigen::Vector3f(1, 0, 0)),
+      30.0, 1e-3);
+}

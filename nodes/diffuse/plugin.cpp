@@ -64,6 +64,29 @@ const NodeSpec& spec() {
          "the normal, the paper; 90 = along the scalp; 45 = trace's bend_deg, the direction it "
          "starts strands in)",
          {}},
+        {"flatten",
+         ParamType::Float,
+         "0",
+         0,
+         1,
+         "observed voxels: fraction of the direction's component along the hull's outward "
+         "normal removed where it lies within flatten_deg of the surface (ours; 0 = off)",
+         {}},
+        {"flatten_deg",
+         ParamType::Float,
+         "45",
+         0,
+         90,
+         "observed voxels: flattened only where the direction is within this angle of the "
+         "hull's surface",
+         {}},
+        {"flatten_near",
+         ParamType::Int,
+         "0",
+         0,
+         64,
+         "observed voxels: flattened only within this many voxels of the head (0 = everywhere)",
+         {}},
     };
     return n;
   }();
@@ -76,6 +99,9 @@ void run(NodeContext& ctx) {
   p.largest = ctx.params().getString("eigenvector") == "largest";
   p.max_escapes = int(ctx.params().getInt("max_escapes"));
   p.growth_bend_deg = ctx.params().getFloat("growth_bend_deg");
+  p.flatten = ctx.params().getFloat("flatten");
+  p.flatten_deg = ctx.params().getFloat("flatten_deg");
+  p.flatten_near = int(ctx.params().getInt("flatten_near"));
   GridSet grid;
   TriMesh growth, head;
   // Three files, on both cores (a re-segmenting rerun has nothing else to run meanwhile).
