@@ -140,7 +140,9 @@ void run(NodeContext& ctx) {
     opt.auto_guess = p.getBool("auto_guess");
     opt.find_face = !ctx.view() || faceMayShow(ctx.view()->azimuth_deg);
     ctx.progress(0.2, "GrabCut");
-    warm.wait();
+    // Not waiting for the Lab lattice here: GrabCut does not need it, and it is built on the
+    // other core while GrabCut runs (the first Lab conversion after GrabCut, or of the
+    // automatic guess when there is none, waits for it: a function-local static).
     SegmentResult r = segmentHair(photo, labels, opt, read_guess ? &guess : nullptr);
     warnings = r.warnings;
     mask = r.mask;
@@ -149,7 +151,7 @@ void run(NodeContext& ctx) {
   for (const auto& w : checkMask(mask, what)) warnings.push_back(w);
   for (const auto& w : warnings) ctx.warn(w);
 
-  warm.wait();  // a given mask skips GrabCut
+  warm.wait();
   const cv::Mat adjusted = applyBrightness(photo, parseBrightness(p.getString("brightness")));
   // Three PNG encodes (zlib) on both cores; the photo's was done beside GrabCut.
   tbb::parallel_invoke(

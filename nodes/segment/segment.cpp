@@ -12,6 +12,8 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 #include <tbb/task_group.h>
 
 #include "hairgraph/dlib_models.h"
@@ -230,11 +232,17 @@ void grabCutCoarseToFine(const cv::Mat& bgr, cv::Mat& labels, int iterations) {
 /// of such pixels in the box (0 where none is close).
 cv::Mat weightedMean(const cv::Mat& img, const cv::Mat& weight, int radius, cv::Mat& have) {
   const cv::Size k(2 * radius + 1, 2 * radius + 1);
-  cv::Mat num, w3, den, d3;
-  cv::Mat ch[3] = {weight, weight, weight};
-  cv::merge(ch, 3, w3);
-  cv::boxFilter(img.mul(w3), num, CV_32F, k);
-  cv::boxFilter(weight, have, CV_32F, k);
+  cv::Mat num, den, d3;
+  // The two box filters are independent: one task each (the same values as one after the
+  // other; the post-GrabCut steps run alone on a re-segmenting rerun's critical path).
+  tbb::parallel_invoke(
+      [&] {
+        cv::Mat w3;
+        cv::Mat ch[3] = {weight, weight, weight};
+        cv::merge(ch, 3, w3);
+        cv::boxFilter(img.mul(w3), num, CV_32F, k);
+      },
+      [&] { cv::boxFilter(weight, have, CV_32F, k); });
   cv::max(have, 1e-6f, den);
   cv::Mat dc[3] = {den, den, den};
   cv::merge(dc, 3, d3);
@@ -393,17 +401,27 @@ cv::Mat refineByCoverage(const cv::Mat& bgr, const cv::Mat& mask, const cv::Mat&
   cv::Mat sub = out(roi).clone();
   cv::Mat a_sub = alpha(roi);
   for (int pass = 0; pass < kCoveragePasses; ++pass) {
-    cv::Mat in_core, out_core, wf, wb, have_f, have_b, inner;
-    // Outside the image counts as background for the erosion of the complement.
-    cv::erode(sub, in_core, kcore, cv::Point(-1, -1), 1, cv::BORDER_CONSTANT, cv::Scalar(0));
-    cv::erode(~sub, out_core, kcore, cv::Point(-1, -1), 1, cv::BORDER_CONSTANT, cv::Scalar(255));
-    in_core.convertTo(wf, CV_32F, 1.0 / 255);
-    out_core.convertTo(wb, CV_32F, 1.0 / 255);
-    const cv::Mat F = weightedMean(smooth, wf, kCoverageRadius, have_f);
-    const cv::Mat B = weightedMean(smooth, wb, kCoverageRadius, have_b);
-    cv::erode(sub, inner, kband);
+    cv::Mat F, B, have_f, have_b, inner;
+    // The hair's and the background's sides, and the settled core, are independent tasks.
+    tbb::parallel_invoke(
+        [&] {
+          cv::Mat in_core, wf;
+          cv::erode(sub, in_core, kcore, cv::Point(-1, -1), 1, cv::BORDER_CONSTANT, cv::Scalar(0));
+          in_core.convertTo(wf, CV_32F, 1.0 / 255);
+          F = weightedMean(smooth, wf, kCoverageRadius, have_f);
+        },
+        [&] {
+          // Outside the image counts as background for the erosion of the complement.
+          cv::Mat out_core, wb;
+          cv::erode(~sub, out_core, kcore, cv::Point(-1, -1), 1, cv::BORDER_CONSTANT,
+                    cv::Scalar(255));
+          out_core.convertTo(wb, CV_32F, 1.0 / 255);
+          B = weightedMean(smooth, wb, kCoverageRadius, have_b);
+        },
+        [&] { cv::erode(sub, inner, kband); });
     cv::Mat next = sub.clone();
-    for (int y = 0; y < sub.rows; ++y)
+    // Each pixel reads the pass's inputs and writes only itself: rows in parallel.
+    tbb::parallel_for(0, sub.rows, [&](int y) {
       for (int x = 0; x < sub.cols; ++x) {
         if (!sub.at<uint8_t>(y, x) || inner.at<uint8_t>(y, x)) continue;
         if (have_f.at<float>(y, x) < 0.02f || have_b.at<float>(y, x) < 0.02f) continue;
@@ -415,6 +433,7 @@ cv::Mat refineByCoverage(const cv::Mat& bgr, const cv::Mat& mask, const cv::Mat&
         a_sub.at<float>(y, x) = a;
         if (a < 0.5f) next.at<uint8_t>(y, x) = 0;
       }
+    });
     sub = next;
   }
   sub.copyTo(out(roi));
@@ -447,11 +466,17 @@ bool mixColours(const cv::Mat& lin, const cv::Mat& hair0, const cv::Mat& silhoue
   mc.hair = {float(hair_mean[0]), float(hair_mean[1]), float(hair_mean[2])};
   cv::Mat skin = silhouette & ~textured & ~hair0 & ~backdrop;
   if (!skin_allowed.empty()) skin &= skin_allowed;
-  cv::Mat wb, ws;
-  backdrop.convertTo(wb, CV_32F, 1.0 / 255);
-  skin.convertTo(ws, CV_32F, 1.0 / 255);
-  mc.backdrop = weightedMean(lin, wb, kStrandRadius, mc.have_backdrop);
-  mc.skin = weightedMean(lin, ws, kStrandRadius, mc.have_skin);
+  tbb::parallel_invoke(
+      [&] {
+        cv::Mat wb;
+        backdrop.convertTo(wb, CV_32F, 1.0 / 255);
+        mc.backdrop = weightedMean(lin, wb, kStrandRadius, mc.have_backdrop);
+      },
+      [&] {
+        cv::Mat ws;
+        skin.convertTo(ws, CV_32F, 1.0 / 255);
+        mc.skin = weightedMean(lin, ws, kStrandRadius, mc.have_skin);
+      });
   return true;
 }
 
@@ -504,9 +529,10 @@ cv::Mat dropSkinMixes(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues&
     const ColourModel skin = faceSkinColours(lab, cv::Rect(face.tl() - roi.tl(), face.size()));
     if (skin.empty()) return out;
     allowed = cv::Mat::zeros(sub.size(), CV_8U);
-    for (int y = 0; y < sub.rows; ++y)
+    tbb::parallel_for(0, sub.rows, [&](int y) {
       for (int x = 0; x < sub.cols; ++x)
         allowed.at<uint8_t>(y, x) = skin.distance(lab.at<cv::Vec3f>(y, x)) < kColourGate ? 255 : 0;
+    });
   }
   const cv::Mat kept = keep.empty() ? cv::Mat::zeros(sub.size(), CV_8U) : cv::Mat(keep(roi));
   // A veil wider than the skin's neighbourhood is peeled in passes: each pass's dropped
@@ -517,7 +543,8 @@ cv::Mat dropSkinMixes(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues&
     const cv::Mat before = sub.clone();
     if (!detail::mixColours(samples, before, cues.silhouette(roi), textured, backdrop, mc, allowed))
       return out;
-    for (int y = 0; y < sub.rows; ++y)
+    // Each pixel reads the pass's inputs and writes only itself: rows in parallel.
+    tbb::parallel_for(0, sub.rows, [&](int y) {
       for (int x = 0; x < sub.cols; ++x) {
         if (!before.at<uint8_t>(y, x) || kept.at<uint8_t>(y, x)) continue;
         if (mc.have_skin.at<float>(y, x) < kSkinMinShare) continue;
@@ -532,6 +559,7 @@ cv::Mat dropSkinMixes(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues&
           samples.at<cv::Vec3f>(y, x) = mc.skin.at<cv::Vec3f>(y, x);
         }
       }
+    });
     const cv::Mat dropped = before & ~sub;
     if (cv::countNonZero(dropped) == 0) break;
     textured &= ~dropped;
@@ -566,17 +594,21 @@ cv::Mat addStrandsOverBackdrop(const cv::Mat& bgr, const cv::Mat& mask, const St
   // The third colour of the mix is what else lies behind or beside the hair: smooth parts of
   // the figure off the mask (skin, clothes).
   detail::MixColours mc;
-  if (!detail::mixColours(lin, hair0, sil, textured, backdrop, mc)) return out;
+  const cv::Mat non_hair = sil & ~hair0 & ~backdrop & ~guess;
+  cv::Mat d_backdrop, d_non_hair;
+  bool mixed = false;
+  // The mix's colours and the two distance maps are independent: three tasks.
+  tbb::parallel_invoke([&] { mixed = detail::mixColours(lin, hair0, sil, textured, backdrop, mc); },
+                       [&] { cv::distanceTransform(~backdrop, d_backdrop, cv::DIST_L2, 3); },
+                       [&] { cv::distanceTransform(~non_hair, d_non_hair, cv::DIST_L2, 3); });
+  if (!mixed) return out;
   // Candidates: near the guess's hair or the mask, textured (or off the figure), not where
   // the user said not hair, and nearer the backdrop than to the figure's non-hair (a smooth
   // cheek beside a lock is in the lock's shadow, darker, and near the hair's colour).
   cv::Mat allowed = near & (textured | ~sil);
   if (!cues.not_hair.empty()) allowed &= ~cues.not_hair(roi);
-  const cv::Mat non_hair = sil & ~hair0 & ~backdrop & ~guess;
-  cv::Mat d_backdrop, d_non_hair;
-  cv::distanceTransform(~backdrop, d_backdrop, cv::DIST_L2, 3);
-  cv::distanceTransform(~non_hair, d_non_hair, cv::DIST_L2, 3);
-  for (int y = 0; y < sub.rows; ++y)
+  // Each pixel reads the inputs and writes only itself: rows in parallel.
+  tbb::parallel_for(0, sub.rows, [&](int y) {
     for (int x = 0; x < sub.cols; ++x) {
       if (hair0.at<uint8_t>(y, x) || !allowed.at<uint8_t>(y, x)) continue;
       if (mc.have_backdrop.at<float>(y, x) < kStrandMinShare) continue;
@@ -588,6 +620,7 @@ cv::Mat addStrandsOverBackdrop(const cv::Mat& bgr, const cv::Mat& mask, const St
         continue;  // hair and background alike: no telling
       if (a >= 0.5f && r2 < kStrandResidual * n2) sub.at<uint8_t>(y, x) = 255;
     }
+  });
   return out;
 }
 

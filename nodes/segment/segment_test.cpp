@@ -4,6 +4,8 @@
 #include "hairgraph/paths.h"
 
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
+#include <tbb/task_arena.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -649,6 +651,41 @@ TEST(Segment, GuessReadBackGivesTheSameMask) {
     EXPECT_NE(std::string(e.what()).find(not_guess), std::string::npos) << e.what();
   }
   fs::remove_all(tmp);
+}
+
+// The steps after GrabCut (coverage refinement, strands over the backdrop, skin under a
+// veil) work on rows and independent filters in parallel: on four threads they give the
+// masks of one thread, bit for bit, in a front view of the sample (face found) and a back
+// view (none), with its strokes and without.
+TEST(Segment, PostGrabCutStepsInParallelGiveTheSerialMasks) {
+  tbb::global_control allow(tbb::global_control::max_allowed_parallelism, 4);
+  tbb::task_arena one(1), four(4);
+  int checked = 0;
+  for (const TruthView& tv : truthViews(std::string(HAIRGRAPH_SOURCE_DIR) + "/samples/bob")) {
+    if (tv.view != "000" && tv.view != "180") continue;
+    const double az = std::stod(tv.view);
+    const AutoGuess g = autoGuess(tv.photo, faceMayShow(az));
+    SegmentOptions opt;
+    opt.view = tv.view;
+    opt.find_face = faceMayShow(az);
+    for (bool strokes : {true, false}) {
+      const StrokeLabels labels = strokes ? tv.strokes : StrokeLabels{};
+      SegmentResult serial, parallel;
+      int threads = 0;
+      one.execute([&] { serial = segmentHair(tv.photo, labels, opt, &g); });
+      four.execute([&] {
+        threads = tbb::this_task_arena::max_concurrency();
+        parallel = segmentHair(tv.photo, labels, opt, &g);
+      });
+      ASSERT_EQ(threads, 4);
+      ASSERT_EQ(serial.mask.size(), parallel.mask.size()) << tv.view;
+      EXPECT_EQ(cv::countNonZero(serial.mask != parallel.mask), 0)
+          << tv.view << (strokes ? " with strokes" : " without strokes");
+      EXPECT_GT(cv::countNonZero(serial.mask), 1000) << tv.view;
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, 4);
 }
 
 // The face detector runs only where a face can show: the front half of the circle.
