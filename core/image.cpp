@@ -77,7 +77,9 @@ cv::Mat readMask(const std::string& path) {
   return out;
 }
 
-void writeImage(const std::string& path, const cv::Mat& img) {
+namespace {
+
+void write(const std::string& path, const cv::Mat& img, bool picture) {
   if (img.empty()) throw Error(path + ": refusing to write an empty image");
   const std::string ext = detail::lowerExt(path);
   if (ext.empty()) throw Error(path + ": no file extension to choose the image format");
@@ -101,11 +103,16 @@ void writeImage(const std::string& path, const cv::Mat& img) {
   m = rgb;
   writeAtomic(path, [&](const std::string& tmp) {
     if (ext == "png" && m.depth() == CV_8U && m.channels() != 2)
-      detail::writePngNative(tmp, m);
+      detail::writePngNative(tmp, m, picture);
     else
       detail::oiioWrite(path, tmp, ext, m);
   });
 }
+
+}  // namespace
+
+void writeImage(const std::string& path, const cv::Mat& img) { write(path, img, false); }
+void writePicture(const std::string& path, const cv::Mat& img) { write(path, img, true); }
 
 cv::Size imageSize(const std::string& path) {
   int w = 0, h = 0;

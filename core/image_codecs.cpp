@@ -100,14 +100,15 @@ bool pngReadRows(PngState& s, png_bytepp rows) {
   return true;
 }
 
-bool pngWrite(PngState& s, FILE* f, int w, int h, int color_type, png_bytepp rows) {
+bool pngWrite(PngState& s, FILE* f, int w, int h, int color_type, png_bytepp rows, bool stored) {
   if (setjmp(png_jmpbuf(s.png))) return false;
   png_init_io(s.png, f);
   // What OpenImageIO's PNG writer did with the attributes core gave it: zlib level 1 with
   // the SUB filter encodes a 540 x 720 photo-like picture about 3x faster than level 6 with
-  // adaptive filters, for ~35 % more bytes; the oFFs chunk is its image origin.
-  png_set_compression_level(s.png, 1);
-  png_set_filter(s.png, 0, PNG_FILTER_SUB);
+  // adaptive filters, for ~35 % more bytes; the oFFs chunk is its image origin. Stored
+  // (level 0, no filter: pictures for people) is a copy with two checksums.
+  png_set_compression_level(s.png, stored ? 0 : 1);
+  png_set_filter(s.png, 0, stored ? PNG_FILTER_NONE : PNG_FILTER_SUB);
   png_set_IHDR(s.png, s.info, png_uint_32(w), png_uint_32(h), 8, color_type, PNG_INTERLACE_NONE,
                PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
   png_set_oFFs(s.png, s.info, 0, 0, PNG_OFFSET_PIXEL);
@@ -332,7 +333,7 @@ Native readJpegNative(const std::string& path, cv::Mat& rgb) {
   return Native::Done;
 }
 
-void writePngNative(const std::string& path, const cv::Mat& rgb) {
+void writePngNative(const std::string& path, const cv::Mat& rgb, bool stored) {
   CV_Assert(rgb.depth() == CV_8U &&
             (rgb.channels() == 1 || rgb.channels() == 3 || rgb.channels() == 4));
   const int color_type = rgb.channels() == 1   ? PNG_COLOR_TYPE_GRAY
@@ -348,7 +349,7 @@ void writePngNative(const std::string& path, const cv::Mat& rgb) {
   if (!s.info) throw Error(path + ": cannot write PNG: out of memory");
   std::vector<png_bytep> rows(size_t(rgb.rows));
   for (int r = 0; r < rgb.rows; ++r) rows[size_t(r)] = const_cast<png_bytep>(rgb.ptr<uchar>(r));
-  if (!pngWrite(s, f.get(), rgb.cols, rgb.rows, color_type, rows.data()))
+  if (!pngWrite(s, f.get(), rgb.cols, rgb.rows, color_type, rows.data(), stored))
     throw Error(path + ": write failed: " + s.message);
   FILE* raw = f.release();
   if (std::fclose(raw) != 0) throw Error(path + ": close failed: " + std::strerror(errno));

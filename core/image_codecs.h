@@ -28,8 +28,10 @@ Native readPngNative(const std::string& path, cv::Mat& rgb);
 /// CV_8UC1/CV_8UC3, RGB order, decoded as OpenImageIO decodes it (libjpeg defaults).
 Native readJpegNative(const std::string& path, cv::Mat& rgb);
 /// Writes an 8-bit grey/RGB/RGBA Mat (RGB order) as PNG with the bytes OpenImageIO wrote for
-/// it (IHDR, oFFs 0 0, zlib level 1, SUB filter, 8 KB IDAT chunks).
-void writePngNative(const std::string& path, const cv::Mat& rgb);
+/// it (IHDR, oFFs 0 0, zlib level 1, SUB filter, 8 KB IDAT chunks). `stored`: zlib level 0
+/// and no row filter instead (writePicture): the same pixels, about 2.6x the bytes of a
+/// photo-like picture, a tenth of the encoding time.
+void writePngNative(const std::string& path, const cv::Mat& rgb, bool stored = false);
 /// The displayed size of a PNG or JPEG from its header; false for other files or a JPEG whose
 /// EXIF orientation is not 1 (the caller asks OpenImageIO).
 bool nativeImageSize(const std::string& path, int& w, int& h);

@@ -272,6 +272,27 @@ TEST(ImageCodecs, PngBytesAreOpenImageIOs) {
   }
 }
 
+// A picture (writePicture) is a stored PNG: the same pixels as writeImage's compressed one,
+// read back by us and by OpenImageIO, in a file of at least the raw pixels' size.
+TEST(ImageCodecs, PicturesAreStoredPngsOfTheSamePixels) {
+  detail::TempDir d;
+  const cv::Mat photo = readImage("samples/bob/045.jpg");
+  cv::Mat grey;
+  cv::cvtColor(photo, grey, cv::COLOR_BGR2GRAY);
+  for (const cv::Mat& m : {photo, grey, pattern(31, 17)}) {
+    writeImage(d.file("packed.png"), m);
+    writePicture(d.file("stored.png"), m);
+    const cv::Mat ours = readImage(d.file("stored.png"));
+    ASSERT_EQ(ours.type(), m.type()) << m.size();
+    EXPECT_EQ(cv::norm(ours, m, cv::NORM_INF), 0.0) << m.size();
+    EXPECT_EQ(cv::norm(toRgb(m), oiioPixels(d.file("stored.png")), cv::NORM_INF), 0.0) << m.size();
+    const auto stored = std::filesystem::file_size(d.file("stored.png"));
+    EXPECT_GE(stored, m.total() * m.elemSize()) << m.size();
+    if (m.rows > 100)
+      EXPECT_GT(stored, std::filesystem::file_size(d.file("packed.png"))) << m.size();
+  }
+}
+
 TEST(ImageCodecs, SamplePhotosDecodeAsOpenImageIODecodesThem) {
   int n = 0;
   for (const char* v : {"000", "045", "180", "315"}) {

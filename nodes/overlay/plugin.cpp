@@ -40,11 +40,12 @@ void run(NodeContext& ctx) {
   OverlayStyle style;
   style.thickness = static_cast<int>(ctx.params().getInt("thickness"));
   style.dim = ctx.params().getFloat("dim");
-  writeImage(ctx.output("picture"), drawStrandsOver(photo, strands, cam, style));
+  // A picture for people: stored, not compressed (writePicture).
+  writePicture(ctx.output("picture"), drawStrandsOver(photo, strands, cam, style));
 }
 }  // namespace
 
 HAIRGRAPH_NODE_ENTRY {
-  static const NodeDescriptor d{kAbiVersion, "overlay", 1, &spec, &run};
+  static const NodeDescriptor d{kAbiVersion, "overlay", 2, &spec, &run};
   return &d;
 }
