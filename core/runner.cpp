@@ -6,6 +6,7 @@
 #include <sys/ioctl.h>
 #include <unistd.h>
 
+#include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 #include <tbb/task_group.h>
 #include <algorithm>
@@ -13,6 +14,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <iomanip>
 #include <iostream>
 #include <mutex>
@@ -517,17 +519,25 @@ RunResult runGraph(const RunOptions& o, std::ostream& log) {
 
   if (!failed) {
     try {
+      // Each product and each instance's picture folder is a task of its own, on every core
+      // of the run (they write different files): the copies end every run.
+      std::vector<std::function<void()>> copies;
       for (const auto& po : plan.outputs) {
         if (!done[po.producer]) continue;  // left out by --only
         const Manifest& m = *done[po.producer];
         const OutputRecord& rec = m.outputs.at(po.port);
-        copyIfDifferent(*cache, cache->entryDir(m.key) + "/" + rec.file,
-                        (fs::path(o.out) / po.path).string(), rec.hash);
+        copies.push_back([&, src = cache->entryDir(m.key) + "/" + rec.file,
+                          dst = (fs::path(o.out) / po.path).string(),
+                          hash = rec.hash] { copyIfDifferent(*cache, src, dst, hash); });
       }
       for (size_t i = 0; i < n; ++i)
         if (done[i] && !done[i]->pictures.empty())
-          syncTree(*cache, cache->entryDir(done[i]->key) + "/pictures",
-                   fs::path(o.out) / "pictures" / plan.instances[i].id, done[i]->pictures);
+          copies.push_back([&, i] {
+            syncTree(*cache, cache->entryDir(done[i]->key) + "/pictures",
+                     fs::path(o.out) / "pictures" / plan.instances[i].id, done[i]->pictures);
+          });
+      arena.execute(
+          [&] { tbb::parallel_for(size_t(0), copies.size(), [&](size_t k) { copies[k](); }); });
     } catch (const std::exception& e) {
       log << "error: cannot write the products into " << o.out << ": " << e.what() << "\n";
       result.exit_code = 1;
