@@ -20,9 +20,9 @@ cv::Mat readMask(const std::string& path);
 /// Writes PNG/JPEG/EXR/... chosen by extension; 8-bit or float Mats. Atomic.
 void writeImage(const std::string& path, const cv::Mat& img);
 /// A picture for people (nothing reads it back): as writeImage, but a .png of 8-bit pixels
-/// is stored without compression (zlib level 0, no row filter). The same pixels; a 540 x 720
-/// colour picture encodes about ten times faster (0.6 ms against 7-8 ms of zlib level 1
-/// on this project's machine) and takes 1.17 MB instead of ~0.45 MB.
+/// is stored without compression (zlib level 0, no row filter). The same pixels; the zlib
+/// work of a 540 x 720 strand overlay falls from 27 ms (level 1, SUB filter) to 1-2 ms (the
+/// same zlib through Python, load 9), and its file grows from 0.45 to 1.17 MB.
 void writePicture(const std::string& path, const cv::Mat& img);
 
 /// Width and height of an image file without decoding it (throws Error).
