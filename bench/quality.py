@@ -207,7 +207,9 @@ def table(rows):
             s = score(ev, *THRESHOLDS[2])
             c.append("%s / %s" % (fmt(s and s["precision"]), fmt(s and s["recall"])))
         st = r["ours"].get("strands", {})
-        c.append("%s / %s" % (st.get("guides_beyond_limit", "-"), st.get("u_shapes", "-")))
+        cl = st.get("ceiling", {}).get("guides_beyond_limit")
+        c.append("%s / %s%s" % (st.get("guides_beyond_limit", "-"), st.get("u_shapes", "-"),
+                                "" if cl is None else " (ceiling %d)" % cl))
         f = stageFigures(r["ours"])
         c += [fmt(f["mask_iou"], 3), fmt(f["pose_deg"]), fmt(f["hull_iou"], 3),
               fmt(f["orient2d_deg"], 1), fmt(f["orient3d_deg"], 1), fmt(r["time_ours"], 0),

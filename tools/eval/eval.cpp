@@ -436,8 +436,14 @@ std::vector<double> strandExcursions(const Strands& s, const VolumeDistance& dis
     Strands one;
     one.add(std::vector<Eigen::Vector3f>(s.strand(i), s.strand(i) + s.size(i)));
     const OrientedPoints pts = resample(one, spacing);
-    double worst = s.size(i) ? dist(s.strand(i)[0].cast<double>()) : 0.0;
-    for (const auto& p : pts.p) worst = std::max(worst, dist(p.cast<double>()));
+    // The root is the growth mesh's, not the strand's doing: a point at arc length s from a
+    // root d0 off the volume is at least d0 - s off it (the distance is 1-Lipschitz), so
+    // only what lies beyond that counts. Samples are at arc lengths 0, spacing, 2 spacing...
+    const double d0 = s.size(i) ? dist(s.strand(i)[0].cast<double>()) : 0.0;
+    double worst = 0.0;
+    for (size_t m = 0; m < pts.p.size(); ++m)
+      worst =
+          std::max(worst, dist(pts.p[m].cast<double>()) - std::max(0.0, d0 - double(m) * spacing));
     out[i] = worst;
   }
   return out;
@@ -1059,6 +1065,7 @@ Report evaluate(const Options& opt) {
         " guide, " + std::to_string(ip.size()) + " interpolated points");
     sr.scores = precisionRecall(gp, ip, tp, opt.thresholds);
     say("precision / recall");
+    Strands ceiling_guides;  // in the scored frame, for their excursions below
     if (opt.ceiling_vertices > 0) {
       if (growth) {
         // The growth mesh's vertices in the scored frame; the guides are built there, and
@@ -1070,6 +1077,7 @@ Report evaluate(const Options& opt) {
         }
         verts = toScored(verts);
         const CeilingGuides cg = ceilingGuides(*truth, verts.points, opt.ceiling_vertices);
+        ceiling_guides = cg.guides;
         StrandReport::Ceiling c;
         c.vertices = opt.ceiling_vertices;
         c.root_offset = cg.root_offset;
@@ -1088,17 +1096,36 @@ Report evaluate(const Options& opt) {
         rep.notes.push_back("no growth mesh: no ceiling guides");
       }
     }
-    const VoxelMask vol = voxelizeStrands(*truth, opt.volume_voxel_cm, 1);
+    // The true hair volume is the hair the photos show: a real model is rendered densified
+    // (hairgraph-synth's truth/rendered.data), so its file's strands alone leave gaps that
+    // the photos, and so the hull, fill.
+    std::optional<Strands> rendered;
+    if (exists(T + "/rendered.data")) {
+      rendered = readUscData(T + "/rendered.data");
+      sr.volume_from = "rendered.data";
+    }
+    const Strands& volume_strands = rendered ? *rendered : *truth;
+    sr.volume_strands = volume_strands.count();
+    const VoxelMask vol = voxelizeStrands(volume_strands, opt.volume_voxel_cm, 1);
     sr.outside_fraction = fractionOutside(guides, vol, opt.spacing_cm);
     say("outside fraction");
     {
       const VolumeDistance dist(vol, 10.0);
+      sr.excursion_limit_cm = opt.excursion_limit_cm;
       const std::vector<double> ex = strandExcursions(guides, dist, opt.spacing_cm);
       sr.excursion = stats(ex);
-      sr.excursion_limit_cm = opt.excursion_limit_cm;
       for (size_t i = 0; i < ex.size(); ++i)
         if (ex[i] > opt.excursion_limit_cm) sr.beyond.push_back(i);
       sr.guides_beyond = sr.beyond.size();
+      for (size_t i = 0; i < guides.count(); ++i)
+        sr.roots_beyond +=
+            guides.size(i) && dist(guides.strand(i)[0].cast<double>()) > opt.excursion_limit_cm;
+      if (sr.ceiling) {
+        const std::vector<double> cx = strandExcursions(ceiling_guides, dist, opt.spacing_cm);
+        sr.ceiling->excursion = stats(cx);
+        for (size_t i = 0; i < cx.size(); ++i)
+          if (cx[i] > opt.excursion_limit_cm) sr.ceiling->beyond.push_back(i);
+      }
     }
     sr.u_depth_cm = opt.u_depth_cm;
     sr.vertices_min = guides.count() ? guides.size(0) : 0;
@@ -1239,20 +1266,24 @@ std::string toJson(const Report& r) {
     o << ",\n  \"strands\": {\"frame\": \"" << s.frame << "\", \"guides\": " << s.guides
       << ", \"truth_strands\": " << s.truth_strands << ", \"interpolated\": " << s.interpolated
       << ", \"scores\": " << json(s.scores) << ", \"outside_fraction\": " << num(s.outside_fraction)
-      << ", \"root_distance_cm\": " << json(s.root_distance)
+      << ", \"root_distance_cm\": " << json(s.root_distance) << ", \"volume_from\": \""
+      << s.volume_from << "\", \"volume_strands\": " << s.volume_strands
       << ", \"excursion_cm\": " << json(s.excursion)
       << ", \"excursion_limit_cm\": " << num(s.excursion_limit_cm)
       << ", \"guides_beyond_limit\": " << s.guides_beyond
-      << ", \"beyond_limit\": " << list(s.beyond) << ", \"u_depth_cm\": " << num(s.u_depth_cm)
-      << ", \"u_shapes\": " << s.u_shapes << ", \"u_shaped\": " << list(s.u_guides)
-      << ", \"vertices_min\": " << s.vertices_min << ", \"vertices_max\": " << s.vertices_max
-      << ", \"root_offset_max_cm\": "
+      << ", \"roots_beyond_limit\": " << s.roots_beyond << ", \"beyond_limit\": " << list(s.beyond)
+      << ", \"u_depth_cm\": " << num(s.u_depth_cm) << ", \"u_shapes\": " << s.u_shapes
+      << ", \"u_shaped\": " << list(s.u_guides) << ", \"vertices_min\": " << s.vertices_min
+      << ", \"vertices_max\": " << s.vertices_max << ", \"root_offset_max_cm\": "
       << (s.root_offset_max_cm < 0 ? std::string("null") : num(s.root_offset_max_cm));
     if (s.ceiling) {
       o << ",\n    \"ceiling\": {\"vertices\": " << s.ceiling->vertices
         << ", \"distinct_strands\": " << s.ceiling->distinct
         << ", \"root_offset_cm\": " << json(s.ceiling->root_offset)
-        << ", \"scores\": " << json(s.ceiling->scores) << "}";
+        << ", \"scores\": " << json(s.ceiling->scores)
+        << ", \"excursion_cm\": " << json(s.ceiling->excursion)
+        << ", \"guides_beyond_limit\": " << s.ceiling->beyond.size()
+        << ", \"beyond_limit\": " << list(s.ceiling->beyond) << "}";
     }
     o << "}";
   }
@@ -1373,11 +1404,24 @@ std::string toTable(const Report& r) {
                   s.root_distance.max);
     o << b;
     std::snprintf(b, sizeof b,
+                  "  true hair volume: voxelised %s (%zu strands)\n"
                   "  guides leaving the true hair volume: %zu by more than %.0f cm (farthest "
-                  "%.2f cm, median %.2f cm)\n"
+                  "%.2f cm, median %.2f cm; beyond what their root forces), %zu roots that far "
+                  "off it\n",
+                  s.volume_from.c_str(), s.volume_strands, s.guides_beyond, s.excursion_limit_cm,
+                  s.excursion.max, s.excursion.median, s.roots_beyond);
+    o << b;
+    if (s.ceiling) {
+      std::snprintf(b, sizeof b,
+                    "  ceiling guides leaving it: %zu by more than %.0f cm (farthest %.2f cm, "
+                    "median %.2f cm)\n",
+                    s.ceiling->beyond.size(), s.excursion_limit_cm, s.ceiling->excursion.max,
+                    s.ceiling->excursion.median);
+      o << b;
+    }
+    std::snprintf(b, sizeof b,
                   "  U-shaped guides (fall and rise by > %.0f cm): %zu\n"
                   "  vertices per guide: %zu..%zu",
-                  s.guides_beyond, s.excursion_limit_cm, s.excursion.max, s.excursion.median,
                   s.u_depth_cm, s.u_shapes, s.vertices_min, s.vertices_max);
     o << b;
     if (s.root_offset_max_cm >= 0) {

@@ -110,8 +110,12 @@ class VolumeDistance {
   double reach_ = 0;
 };
 
-/// Per strand, how far it leaves the volume: the largest distance of its points (sampled
-/// every `spacing`) to the volume, in world units (0 when it stays inside).
+/// Per strand, how far it leaves the volume beyond what its root forces: the largest
+/// distance of its points (sampled every `spacing`) to the volume, less what a point at
+/// that arc length from the root must keep (the root's distance d0 less the arc length,
+/// when positive: the distance is 1-Lipschitz), in world units (0 when it stays inside).
+/// A root off the volume (a growth mesh on another head than the hair's) is not the
+/// strand's doing; a strand from a root inside the volume is measured by its points alone.
 std::vector<double> strandExcursions(const Strands& s, const VolumeDistance& dist,
                                      double spacing = 0.1);
 
@@ -236,11 +240,17 @@ struct StrandReport {
   std::string frame = "template";  ///< where strands were compared: "template" or "truth"
   std::vector<PrScore> scores;
   double outside_fraction = 0;  ///< of guide length, outside the true hair volume
+  /// What the true hair volume (outside_fraction, excursions) is voxelised from:
+  /// truth/rendered.data (the strands the photos show: a real model's densified strands)
+  /// when the capture has it, else truth/strands.data; and how many strands that holds.
+  std::string volume_from = "strands.data";
+  size_t volume_strands = 0;
   DistanceStats root_distance;  ///< cm, guide roots to the true head
   /// Per guide, its largest distance to the true hair volume (cm; 0 when it stays in).
   DistanceStats excursion;
   size_t guides_beyond = 0;      ///< guides whose excursion exceeds excursion_limit_cm
   std::vector<size_t> beyond;    ///< their indices
+  size_t roots_beyond = 0;       ///< guides whose root itself lies that far off the volume
   std::vector<size_t> u_guides;  ///< indices of the U-shaped guides
   double excursion_limit_cm = 2;
   size_t u_shapes = 0;  ///< guides that fall and rise again by more than u_depth_cm
@@ -255,6 +265,10 @@ struct StrandReport {
     std::vector<PrScore> scores;  ///< at the same thresholds as `scores`
     DistanceStats root_offset;    ///< cm, growth-mesh vertex to its true strand's root
     size_t distinct = 0;          ///< distinct true strands chosen
+    /// Their excursions from the same true hair volume as ours (the truth in the guide
+    /// format should not count as out), and the ones beyond excursion_limit_cm.
+    DistanceStats excursion;
+    std::vector<size_t> beyond;
   };
   std::optional<Ceiling> ceiling;
 };

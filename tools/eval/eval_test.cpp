@@ -40,7 +40,7 @@ class TempDir {
   std::string path_;
 };
 
-// A tiny "hairstyle": clusters of three roots (a 1 mm triangle each) 5 cm apart along z,
+// A tiny "hairstyle": clusters of three roots (a 1 mm triangle each) 5 cm (`gap`) apart along z,
 // every strand straight, 10 cm long, tilted 45 deg in the x-y plane: d = (c, -c, 0).
 const float kC = float(std::sqrt(0.5));
 
@@ -49,14 +49,14 @@ struct Tiny {
   Strands strands;
 };
 
-Tiny tiny(const Eigen::Vector3f& shift = Eigen::Vector3f::Zero()) {
+Tiny tiny(const Eigen::Vector3f& shift = Eigen::Vector3f::Zero(), float gap = 5.f) {
   Tiny t;
   const Eigen::Vector3f d(kC, -kC, 0);
   const Eigen::Vector3f off[3] = {{0, 0, 0}, {0, 0, 0.1f}, {0.05f, 0, 0.05f}};
   for (int c = 0; c < 4; ++c) {
     TriMesh::VertexHandle vh[3];
     for (int k = 0; k < 3; ++k) {
-      const Eigen::Vector3f r = Eigen::Vector3f(0, 0, 5.f * c) + off[k] + shift;
+      const Eigen::Vector3f r = Eigen::Vector3f(0, 0, gap * c) + off[k] + shift;
       vh[k] = t.growth.add_vertex(TriMesh::Point(r.x(), r.y(), r.z()));
       std::vector<Eigen::Vector3f> p;
       for (int m = 0; m <= 10; ++m) p.push_back(r + float(m) * d);
@@ -267,6 +267,55 @@ TEST(Eval, TruthAgainstItself) {
   EXPECT_NE(t.find("precision"), std::string::npos);
 }
 
+TEST(Eval, TrueHairVolumeIsWhatWasRendered) {
+  // A real model's file holds few strands; the photos show them densified (hairgraph-synth
+  // writes what it rendered as truth/rendered.data). Guides midway between the true
+  // clusters (3.5 cm from each, 7 cm apart) lie in the rendered hair but 3 cm off a volume
+  // of the file's strands alone, and so would the truth in the guide format (--ceiling).
+  TempDir d;
+  writeCase(d, Eigen::Vector3f::Zero());
+  const Tiny truth = tiny(Eigen::Vector3f::Zero(), 7.f),
+             res = tiny(Eigen::Vector3f(0, 0, 3.5f), 7.f);
+  writeUscData(d / "truth/strands.data", truth.strands);
+  writeStrands(d / "out/stages/strands.hgs", res.strands);
+  writeMesh(d / "out/stages/growth.obj", res.growth);
+  Options opt;
+  opt.truth_dir = d / "truth";
+  opt.result_dir = d / "out";
+  opt.ceiling_vertices = 8;
+  const Report thin = evaluate(opt);
+  ASSERT_TRUE(thin.strands && thin.strands->ceiling);
+  EXPECT_EQ(thin.strands->volume_from, "strands.data");
+  EXPECT_EQ(thin.strands->guides_beyond, 12u);
+  EXPECT_EQ(thin.strands->roots_beyond, 12u);
+  // Rendered: each cluster blended with the next at 0.1, 0.2, ... (as densifyStrands does
+  // between neighbours); the last cluster's guides lie 3.5 cm past the hair's end.
+  Strands rendered = truth.strands;
+  for (size_t i = 0; i + 3 < truth.strands.count(); ++i)
+    for (int w = 1; w < 10; ++w) {
+      std::vector<Eigen::Vector3f> p;
+      for (size_t k = 0; k < truth.strands.size(i); ++k)
+        p.push_back((1 - 0.1f * w) * truth.strands.strand(i)[k] +
+                    0.1f * w * truth.strands.strand(i + 3)[k]);
+      rendered.add(p);
+    }
+  writeUscData(d / "truth/rendered.data", rendered);
+  const Report full = evaluate(opt);
+  ASSERT_TRUE(full.strands && full.strands->ceiling);
+  EXPECT_EQ(full.strands->volume_from, "rendered.data");
+  EXPECT_EQ(full.strands->volume_strands, rendered.count());
+  EXPECT_EQ(full.strands->beyond, (std::vector<size_t>{9, 10, 11}));
+  EXPECT_EQ(full.strands->roots_beyond, 3u);
+  EXPECT_LT(full.strands->outside_fraction, thin.strands->outside_fraction);
+  // The ceiling guides (the nearest true strand pinned on each vertex, 3.5 cm from its root)
+  // leave neither volume by more than their roots force.
+  EXPECT_TRUE(thin.strands->ceiling->beyond.empty());
+  EXPECT_TRUE(full.strands->ceiling->beyond.empty());
+  EXPECT_LT(full.strands->ceiling->excursion.max, 1.0);
+  // The F1 truth stays the file's strands.
+  EXPECT_EQ(full.strands->truth_strands, truth.strands.count());
+}
+
 TEST(Eval, ShiftedResultEndToEnd) {
   TempDir d;
   writeCase(d, Eigen::Vector3f(1, 0, 0));
@@ -395,6 +444,28 @@ TEST(Eval, ExcursionOfAStrandLeavingTheVolume) {
   ASSERT_EQ(ex.size(), 2u);
   EXPECT_EQ(ex[0], 0.0);
   // The volume reaches one voxel (0.5 cm) beyond the strand: 3 - 0.5 up to voxel rounding.
+  EXPECT_NEAR(ex[1], 2.5, 0.26);
+}
+
+TEST(Eval, ExcursionDiscountsOnlyWhatTheRootForces) {
+  // Volume: one true strand along -y. Both guides are rooted 3 cm off it (a growth mesh on
+  // another head than the hair's): one runs to the strand and down it, the other down
+  // beside it, 3 cm away all along.
+  Strands truth;
+  truth.add({Eigen::Vector3f(0, 0, 0), Eigen::Vector3f(0, -10, 0)});
+  const VoxelMask vol = voxelizeStrands(truth, 0.5, 1);
+  const VolumeDistance dist(vol, 10);
+  Strands g;
+  g.add({Eigen::Vector3f(3, 0, 0), Eigen::Vector3f(0, -1, 0), Eigen::Vector3f(0, -10, 0)});
+  g.add({Eigen::Vector3f(3, 0, 0), Eigen::Vector3f(3, -10, 0)});
+  const std::vector<double> ex = strandExcursions(g, dist, 0.1);
+  ASSERT_EQ(ex.size(), 2u);
+  // The first is never farther off than its root forces (its chord to the strand closes
+  // in at nearly 1 cm per cm: a few mm of voxel rounding at most).
+  EXPECT_LT(ex[0], 0.5);
+  EXPECT_GE(ex[0], 0.0);
+  // The second is 3 - 0.5 cm off the dilated volume where the root's 2.5 cm no longer
+  // excuse it (past 2.5 cm of arc).
   EXPECT_NEAR(ex[1], 2.5, 0.26);
 }
 

@@ -480,6 +480,10 @@ SynthStats makeSyntheticCapture(const SynthOptions& opt, const std::string& out_
   writePose(truth + "/pose.yaml", pose);
   writeUscData(truth + "/strands.data",
                subsetStrands(hair, size_t(std::max(0, opt.truth_strands))));
+  // A real model's photos show its strands densified (densifyStrands): the hair volume the
+  // photos hold is that of what was rendered, which the file's strands alone leave thin
+  // (sintel: 228 strands). hairgraph-eval's true hair volume is built from this file.
+  if (!opt.hair_path.empty()) writeUscData(truth + "/rendered.data", render_hair);
   // Vertices past the last rendered one (ICT eyes, teeth) are left out; indices are kept.
   // The clothing is not part of the head.
   const std::vector<Eigen::Vector3i> head_tris(head.triangles.begin(),

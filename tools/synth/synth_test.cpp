@@ -235,6 +235,63 @@ TEST(Capture, TruthFilesLoadWithTheCoreReadersAndAgree) {
   for (size_t i = 0; i < truth_strands.count(); ++i)
     near_scalp += std::abs(sdf.distance(truth_strands.strand(i)[0])) < 0.05f;
   EXPECT_GT(near_scalp, 495u);
+  // A procedural style renders its truth: no separate file of what was rendered.
+  EXPECT_FALSE(fs::exists(t + "/rendered.data"));
+  fs::remove_all(dir);
+}
+
+TEST(Capture, RealModelTruthKeepsWhatWasRendered) {
+  // A "real model" of 20 strands (every 150th of a small bob), rendered densified to 600:
+  // truth/strands.data is the file's strands, truth/rendered.data what the photos show.
+  const fs::path dir =
+      fs::temp_directory_path() / ("hairgraph_synth_test_real_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const HeadDistance sdf(ictHead());
+  const Strands grown = growHairstyle(ictHead(), sdf, smallStyle("bob"), 5);
+  Strands model;
+  for (size_t i = 0; i < grown.count(); i += 150)
+    model.add(std::vector<Eigen::Vector3f>(grown.strand(i), grown.strand(i) + grown.size(i)));
+  ASSERT_EQ(model.count(), 20u);
+  writeUscData((dir / "model.data").string(), model);
+  SynthOptions o;
+  o.hair_path = (dir / "model.data").string();
+  o.strands = 600;
+  o.width = 180;
+  o.height = 240;
+  o.azimuths = {0};
+  o.render.supersample = 1;
+  makeSyntheticCapture(o, (dir / "cap").string());
+  const std::string t = (dir / "cap/truth").string();
+  const Strands truth = readUscData(t + "/strands.data");
+  const Strands rendered = readUscData(t + "/rendered.data");
+  ASSERT_EQ(truth.count(), 20u);
+  ASSERT_EQ(rendered.count(), 600u);
+  for (size_t i = 0; i < truth.count(); ++i)
+    for (size_t k = 0; k < truth.size(i); ++k) ASSERT_EQ(truth.strand(i)[k], rendered.strand(i)[k]);
+  // The true mask is the rendered strands' footprint, not the file's: project both.
+  const cv::Mat mask = readMask(t + "/000.mask.png");
+  const Pose pose = readPose(t + "/pose.yaml");
+  const Camera cam = readCameras(t + "/cameras.yaml").find("000");
+  auto footprint = [&](const Strands& s) {
+    cv::Mat m(mask.size(), CV_8UC1, cv::Scalar(0));
+    for (size_t i = 0; i < s.count(); ++i)
+      for (size_t k = 0; k + 1 < s.size(i); ++k)
+        for (int f = 0; f <= 8; ++f) {
+          const Eigen::Vector3f p =
+              s.strand(i)[k] + (s.strand(i)[k + 1] - s.strand(i)[k]) * (f / 8.f);
+          const Eigen::Vector2d px = cam.project(pose.apply(p.cast<double>()));
+          const int x = int(std::floor(px.x())), y = int(std::floor(px.y()));
+          if (x >= 0 && y >= 0 && x < m.cols && y < m.rows) m.at<uint8_t>(y, x) = 255;
+        }
+    cv::dilate(m, m, cv::Mat::ones(3, 3, CV_8UC1));
+    cv::Mat both;
+    cv::bitwise_and(m, mask, both);
+    return double(cv::countNonZero(both)) / double(cv::countNonZero(mask));
+  };
+  const double by_rendered = footprint(rendered), by_file = footprint(truth);
+  EXPECT_GT(by_rendered, 0.97);
+  EXPECT_LT(by_file, 0.8 * by_rendered) << by_file << " " << by_rendered;
   fs::remove_all(dir);
 }
 
