@@ -288,8 +288,9 @@ TEST(ImageCodecs, PicturesAreStoredPngsOfTheSamePixels) {
     EXPECT_EQ(cv::norm(toRgb(m), oiioPixels(d.file("stored.png")), cv::NORM_INF), 0.0) << m.size();
     const auto stored = std::filesystem::file_size(d.file("stored.png"));
     EXPECT_GE(stored, m.total() * m.elemSize()) << m.size();
-    if (m.rows > 100)
+    if (m.rows > 100) {
       EXPECT_GT(stored, std::filesystem::file_size(d.file("packed.png"))) << m.size();
+    }
   }
 }
 
