@@ -84,6 +84,24 @@ TEST(Grid, WorldPositionOfVoxelCentre) {
   EXPECT_FLOAT_EQ(grid->tree().getValue(openvdb::Coord(3, 2, 1)), 0.6f);
 }
 
+TEST(Grid, CoordsInvertIndex) {
+  // Every voxel of an uneven frame: coords(index(i, j, k)) is (i, j, k), and the indices
+  // run over 0 .. size() - 1 once each.
+  GridFrame f;
+  f.nx = 5;
+  f.ny = 3;
+  f.nz = 4;
+  size_t expected = 0;
+  for (int k = 0; k < f.nz; ++k)
+    for (int j = 0; j < f.ny; ++j)
+      for (int i = 0; i < f.nx; ++i) {
+        const size_t v = f.index(i, j, k);
+        EXPECT_EQ(v, expected++);
+        EXPECT_EQ(f.coords(v), Eigen::Vector3i(i, j, k)) << v;
+      }
+  EXPECT_EQ(expected, f.size());
+}
+
 TEST(Grid, BadFilesAreErrors) {
   detail::TempDir d;
   const GridSet g = sample();

@@ -92,8 +92,8 @@ LaplaceStats cgSolve(const GridFrame& f, const std::vector<uint8_t>& label,
   std::vector<Tensor6> b(n), x(n), r(n), z(n), p(n), ap(n);
   forBlocks(n, [&](size_t u) {
     const size_t v = vox[u];
-    const int i = int(v % size_t(f.nx)), j = int((v / size_t(f.nx)) % size_t(f.ny)),
-              k = int(v / (size_t(f.nx) * f.ny));
+    const Eigen::Vector3i ijk = f.coords(v);
+    const int i = ijk.x(), j = ijk.y(), k = ijk.z();
     int deg = 0;
     Tensor6 rhs{};
     for (int d = 0; d < 6; ++d) {
@@ -499,8 +499,8 @@ namespace {
 Eigen::Vector3f flattenOnHull(const GridFrame& f, const std::vector<uint8_t>& in_hull,
                               const std::vector<uint8_t>& inside_head, size_t i,
                               const Eigen::Vector3f& d, const DiffuseParams& p) {
-  const int x = int(i % size_t(f.nx)), y = int((i / size_t(f.nx)) % size_t(f.ny)),
-            z = int(i / (size_t(f.nx) * f.ny));
+  const Eigen::Vector3i ijk = f.coords(i);
+  const int x = ijk.x(), y = ijk.y(), z = ijk.z();
   const int r = p.flatten_near;
   bool near = r <= 0;
   for (int c = z - r; !near && c <= z + r; ++c)
@@ -578,8 +578,8 @@ DiffuseResult diffuseOrientation(const GridFrame& f, const std::vector<float>& h
     next.clear();
     std::vector<std::pair<size_t, Tensor6>> done;
     for (size_t v : front) {
-      const int i = int(v % size_t(f.nx)), j = int((v / size_t(f.nx)) % size_t(f.ny)),
-                k = int(v / (size_t(f.nx) * f.ny));
+      const Eigen::Vector3i ijk = f.coords(v);
+      const int i = ijk.x(), j = ijk.y(), k = ijk.z();
       Tensor6 sum{};
       int cnt = 0;
       for (const auto& d : kD6) {

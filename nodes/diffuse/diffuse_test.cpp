@@ -357,9 +357,8 @@ TEST(Diffuse, HairCombedDownOverTheHeadNeedsBentGrowthVoxels) {
     const DiffuseResult r = diffuseOrientation(f, hull, orient, scalp, head, p);
     std::vector<double> err;
     for (size_t idx = 0; idx < f.size(); ++idx) {
-      const Eigen::Vector3d c =
-          f.center(int(idx % size_t(f.nx)), int((idx / size_t(f.nx)) % size_t(f.ny)),
-                   int(idx / (size_t(f.nx) * f.ny)));
+      const Eigen::Vector3i ijk = f.coords(idx);
+      const Eigen::Vector3d c = f.center(ijk.x(), ijk.y(), ijk.z());
       const double rr = c.norm();
       if (!hull[idx] || r.known[idx] || r.inside_head[idx] || rr < 12.8 || rr > 14) continue;
       if (c.y() < 3 || Eigen::Vector2d(c.x(), c.z()).norm() < 5) continue;

@@ -220,9 +220,8 @@ TEST_P(Quality, HullOrient3dDiffuse) {
     std::vector<double> e2d, e2d_in, dist_edge;
     for (size_t i = 0; i < f.size(); ++i) {
       if (!(hull.outer[i] && near.count[i] >= 4)) continue;
-      const int ii = int(i % size_t(f.nx)), jj = int((i / size_t(f.nx)) % size_t(f.ny)),
-                kk = int(i / (size_t(f.nx) * f.ny));
-      const Eigen::Vector3d pos = f.center(ii, jj, kk);
+      const Eigen::Vector3i ijk = f.coords(i);
+      const Eigen::Vector3d pos = f.center(ijk.x(), ijk.y(), ijk.z());
       for (size_t v = 0; v < c.truth_orient.size(); ++v) {
         const Camera& cam = c.truth_orient[v].camera;
         if (!((pos - centre).dot(cam.towardCamera()) > 0)) continue;

@@ -22,6 +22,10 @@ struct GridFrame {
 
   size_t size() const { return size_t(nx) * ny * nz; }
   size_t index(int i, int j, int k) const { return (size_t(k) * ny + j) * nx + i; }
+  /// The (i, j, k) of a linear index: the inverse of index().
+  Eigen::Vector3i coords(size_t v) const {
+    return {int(v % size_t(nx)), int((v / size_t(nx)) % size_t(ny)), int(v / (size_t(nx) * ny))};
+  }
   bool inside(int i, int j, int k) const {
     return i >= 0 && j >= 0 && k >= 0 && i < nx && j < ny && k < nz;
   }
