@@ -497,10 +497,28 @@ namespace {
 /// An observed direction with `p.flatten` of its component along the hull's normal removed
 /// where it lies within `p.flatten_deg` of the surface (and near the head, `p.flatten_near`).
 Eigen::Vector3f flattenOnHull(const GridFrame& f, const std::vector<uint8_t>& in_hull,
-                              const std::vector<uint8_t>& inside_head, size_t i,
+                              const std::vector<uint8_t>& inside_head,
+                              const std::vector<Eigen::Vector3f>& observed, size_t i,
                               const Eigen::Vector3f& d, const DiffuseParams& p) {
   const Eigen::Vector3i ijk = f.coords(i);
   const int x = ijk.x(), y = ijk.y(), z = ijk.z();
+  if (p.flatten_coherent_deg < 90) {
+    // Only where the observation is coherent: the mean |cos| to the observed voxels within
+    // 2 voxels (box).
+    float sum = 0;
+    int cnt = 0;
+    for (int c = z - 2; c <= z + 2; ++c)
+      for (int b = y - 2; b <= y + 2; ++b)
+        for (int a = x - 2; a <= x + 2; ++a) {
+          if (!f.inside(a, b, c) || (a == x && b == y && c == z)) continue;
+          const size_t w = f.index(a, b, c);
+          if (!in_hull[w] || observed[w].squaredNorm() == 0) continue;
+          sum += std::abs(d.dot(observed[w].normalized()));
+          ++cnt;
+        }
+    if (cnt == 0 || sum / float(cnt) < std::cos(float(p.flatten_coherent_deg * M_PI / 180.0)))
+      return d;
+  }
   const int r = p.flatten_near;
   bool near = r <= 0;
   for (int c = z - r; !near && c <= z + r; ++c)
@@ -509,7 +527,12 @@ Eigen::Vector3f flattenOnHull(const GridFrame& f, const std::vector<uint8_t>& in
         near = f.inside(a, b, c) && inside_head[f.index(a, b, c)];
   if (!near) return d;
   const Eigen::Vector3f n = hullNormal(f, in_hull, x, y, z);
+  if (n.y() < -std::sin(float(p.flatten_down_deg * M_PI / 180.0))) return d;
   const float dn = d.dot(n);
+  // The direction as trace walks it (root to tip, downward): where it enters the hull, it is
+  // left as observed (flattening it would hold strands in the hull's shell, outside the hair).
+  const float leaving = d.y() > 0 ? -dn : dn;
+  if (p.flatten_leaving && !(leaving > 0)) return d;
   if (n.squaredNorm() == 0 || !(std::abs(dn) < std::sin(float(p.flatten_deg * M_PI / 180.0))))
     return d;
   const Eigen::Vector3f e = d - float(p.flatten) * dn * n;
@@ -552,7 +575,7 @@ DiffuseResult diffuseOrientation(const GridFrame& f, const std::vector<float>& h
     Eigen::Vector3f d = Eigen::Vector3f::Zero();
     if (in_hull[i] && orientation[i].squaredNorm() > 0) {
       d = orientation[i].normalized();
-      if (p.flatten > 0) d = flattenOnHull(f, in_hull, res.inside_head, i, d, p);
+      if (p.flatten > 0) d = flattenOnHull(f, in_hull, res.inside_head, orientation, i, d, p);
     } else if (res.growth[i])
       d = bendTowardGravity(gn[i], p.growth_bend_deg);
     if (d.squaredNorm() > 0) {

@@ -68,6 +68,17 @@ struct DiffuseParams {
   double flatten = 0;
   double flatten_deg = 45;
   int flatten_near = 0;
+  /// `flatten` spares the hull's downward-facing surface: where the outward normal points
+  /// more than this angle below the horizontal (the curtain's bottom, where hair hangs out of
+  /// the hull and ends); 90 = spares none.
+  double flatten_down_deg = 90;
+  /// `flatten` only where the direction, pointing down (as trace walks strands from the
+  /// roots), leaves the hull (d . n > 0); false: on both sides (session 8's rule).
+  bool flatten_leaving = false;
+  /// `flatten` only where the observed direction is coherent: the mean |cos| to the observed
+  /// voxels' directions within 2 voxels (box) at least cos(this) (curly hair's observations are
+  /// not); 90 = off.
+  double flatten_coherent_deg = 90;
 };
 
 /// The hull's outward normal at voxel (i, j, k): the mean offset of the voxels outside

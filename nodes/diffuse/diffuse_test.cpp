@@ -419,3 +419,44 @@ TEST(Diffuse, FlattenTurnsObservedVoxelsAlongTheHull) {
                Eigen::Vector3f(1, 0, 0)),
       30.0, 1e-3);
 }
+
+TEST(Diffuse, FlattenOnlyWhereStrandsLeaveTheHullCoherently) {
+  // The slab of the test above, observed on both faces 30 deg out of the surface: on the top
+  // along (cos 30, sin 30, 0), which pointing down (as trace walks strands) enters the hull;
+  // on the bottom along (cos 30, -sin 30, 0), which pointing down leaves it.
+  const GridFrame f = boxFrame(24, 14, 24);
+  std::vector<float> hull(f.size(), 0.f);
+  std::vector<Eigen::Vector3f> orient(f.size(), Eigen::Vector3f::Zero());
+  const float c30 = float(std::cos(M_PI / 6)), s30 = float(std::sin(M_PI / 6));
+  for (int k = 0; k < f.nz; ++k)
+    for (int j = 4; j <= 9; ++j)
+      for (int i = 0; i < f.nx; ++i) {
+        hull[f.index(i, j, k)] = 1.f;
+        if (j == 9) orient[f.index(i, j, k)] = Eigen::Vector3f(c30, s30, 0);
+        if (j == 4) orient[f.index(i, j, k)] = Eigen::Vector3f(c30, -s30, 0);
+      }
+  const size_t top = f.index(12, 9, 12), bottom = f.index(12, 4, 12);
+  const Eigen::Vector3f x(1, 0, 0);
+  DiffuseParams p;
+  p.flatten = 1;
+  p.flatten_deg = 60;
+  DiffuseResult both = diffuseOrientation(f, hull, orient, TriMesh(), TriMesh(), p);
+  EXPECT_LT(angleDeg(both.orientation[top], x), 1e-3);
+  EXPECT_LT(angleDeg(both.orientation[bottom], x), 1e-3);
+  p.flatten_leaving = true;
+  DiffuseResult leaving = diffuseOrientation(f, hull, orient, TriMesh(), TriMesh(), p);
+  EXPECT_NEAR(angleDeg(leaving.orientation[top], x), 30.0, 1e-3);  // enters: as observed
+  EXPECT_LT(angleDeg(leaving.orientation[bottom], x), 1e-3);       // leaves: along the hull
+  // The bottom observed incoherently (neighbours alternate between two directions 90 deg
+  // apart in the surface, both 30 deg out of it): left as observed with flatten_coherent_deg.
+  for (int k = 0; k < f.nz; ++k)
+    for (int i = 0; i < f.nx; ++i)
+      if ((i + k) % 2) orient[f.index(i, 4, k)] = Eigen::Vector3f(0, -s30, c30);
+  p.flatten_coherent_deg = 25;
+  DiffuseResult coherent = diffuseOrientation(f, hull, orient, TriMesh(), TriMesh(), p);
+  EXPECT_NEAR(angleDeg(coherent.orientation[bottom], x), 30.0, 1e-3);
+  p.flatten_coherent_deg = 90;
+  EXPECT_LT(
+      angleDeg(diffuseOrientation(f, hull, orient, TriMesh(), TriMesh(), p).orientation[bottom], x),
+      1e-3);
+}

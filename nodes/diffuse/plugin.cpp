@@ -66,15 +66,16 @@ const NodeSpec& spec() {
          {}},
         {"flatten",
          ParamType::Float,
-         "0",
+         "1",
          0,
          1,
          "observed voxels: fraction of the direction's component along the hull's outward "
-         "normal removed where it lies within flatten_deg of the surface (ours; 0 = off)",
+         "normal removed where it lies within flatten_deg of the surface (ours, node version 3; 0 "
+         "= off, the paper)",
          {}},
         {"flatten_deg",
          ParamType::Float,
-         "45",
+         "60",
          0,
          90,
          "observed voxels: flattened only where the direction is within this angle of the "
@@ -86,6 +87,30 @@ const NodeSpec& spec() {
          0,
          64,
          "observed voxels: flattened only within this many voxels of the head (0 = everywhere)",
+         {}},
+        {"flatten_down_deg",
+         ParamType::Float,
+         "90",
+         0,
+         90,
+         "observed voxels: not flattened where the hull's outward normal points more than this "
+         "angle below the horizontal (the hair's bottom surface; 90 = flattened there too)",
+         {}},
+        {"flatten_leaving",
+         ParamType::Bool,
+         "true",
+         0,
+         0,
+         "observed voxels: flattened only where the direction, pointing down (root to tip), "
+         "leaves the hull; false = where it enters too",
+         {}},
+        {"flatten_coherent_deg",
+         ParamType::Float,
+         "30",
+         0,
+         90,
+         "observed voxels: flattened only where the direction is within this angle (mean |cos|) "
+         "of the observed voxels within 2 voxels (curly hair's are not; 90 = everywhere)",
          {}},
     };
     return n;
@@ -102,6 +127,9 @@ void run(NodeContext& ctx) {
   p.flatten = ctx.params().getFloat("flatten");
   p.flatten_deg = ctx.params().getFloat("flatten_deg");
   p.flatten_near = int(ctx.params().getInt("flatten_near"));
+  p.flatten_down_deg = ctx.params().getFloat("flatten_down_deg");
+  p.flatten_leaving = ctx.params().getBool("flatten_leaving");
+  p.flatten_coherent_deg = ctx.params().getFloat("flatten_coherent_deg");
   GridSet grid;
   TriMesh growth, head;
   // Three files, on both cores (a re-segmenting rerun has nothing else to run meanwhile).
@@ -154,7 +182,7 @@ void run(NodeContext& ctx) {
 }  // namespace hairgraph
 
 HAIRGRAPH_NODE_ENTRY {
-  static const hairgraph::NodeDescriptor d{hairgraph::kAbiVersion, "diffuse", 2, &hairgraph::spec,
+  static const hairgraph::NodeDescriptor d{hairgraph::kAbiVersion, "diffuse", 3, &hairgraph::spec,
                                            &hairgraph::run};
   return &d;
 }
