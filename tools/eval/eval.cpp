@@ -858,10 +858,13 @@ namespace {
 
 bool exists(const std::string& p) { return fs::exists(p); }
 
-GridReport gridReport(const GridSet& g, const Strands& truth, const Pose& pose, bool orientation,
-                      std::vector<std::string>& notes, const std::string& name) {
+// `volume` holds the strands the true hair volume is made of (what was rendered); the true
+// orientation stays the truth file's strands.
+GridReport gridReport(const GridSet& g, const Strands& truth, const Strands& volume,
+                      const Pose& pose, bool orientation, std::vector<std::string>& notes,
+                      const std::string& name) {
   GridReport r;
-  const VoxelMask tv = voxelizeStrandsInFrame(truth, pose, g.frame, 1);
+  const VoxelMask tv = voxelizeStrandsInFrame(volume, pose, g.frame, 1);
   if (g.scalars.count("hull")) {
     r.volume = volumeScore(g.scalar("hull"), tv);
     if (g.scalars.count("inside_head")) {
@@ -974,6 +977,13 @@ Report evaluate(const Options& opt) {
     truth = readUscData(T + "/strands.data");
   else
     rep.notes.push_back("no truth strands.data: strand and grid metrics skipped");
+  // The true hair volume is the hair the photos show: a real model is rendered densified
+  // (hairgraph-synth's truth/rendered.data), so its file's strands alone leave gaps that
+  // the photos, and so the hull, fill.
+  std::optional<Strands> rendered;
+  if (truth && exists(T + "/rendered.data")) rendered = readUscData(T + "/rendered.data");
+  const Strands* volume_strands = rendered ? &*rendered : truth ? &*truth : nullptr;
+  const std::string volume_from = rendered ? "rendered.data" : "strands.data";
 
   // Truth substituted for the orientation stages, to rerun trace (or diffuse) on it.
   auto substitute = [&](const std::string& stage, const std::string& out, bool outer_only) {
@@ -1009,7 +1019,9 @@ Report evaluate(const Options& opt) {
                        G{"diffuse.vdb", &rep.diffuse, true}}) {
       const std::string p = R + "/" + g.file;
       if (!exists(p)) continue;
-      *g.out = gridReport(readGrids(p), *truth, *true_pose, g.orientation, rep.notes, g.file);
+      *g.out = gridReport(readGrids(p), *truth, *volume_strands, *true_pose, g.orientation,
+                          rep.notes, g.file);
+      (*g.out)->volume_from = volume_from;
       say(g.file);
     }
   }
@@ -1096,17 +1108,9 @@ Report evaluate(const Options& opt) {
         rep.notes.push_back("no growth mesh: no ceiling guides");
       }
     }
-    // The true hair volume is the hair the photos show: a real model is rendered densified
-    // (hairgraph-synth's truth/rendered.data), so its file's strands alone leave gaps that
-    // the photos, and so the hull, fill.
-    std::optional<Strands> rendered;
-    if (exists(T + "/rendered.data")) {
-      rendered = readUscData(T + "/rendered.data");
-      sr.volume_from = "rendered.data";
-    }
-    const Strands& volume_strands = rendered ? *rendered : *truth;
-    sr.volume_strands = volume_strands.count();
-    const VoxelMask vol = voxelizeStrands(volume_strands, opt.volume_voxel_cm, 1);
+    sr.volume_from = volume_from;
+    sr.volume_strands = volume_strands->count();
+    const VoxelMask vol = voxelizeStrands(*volume_strands, opt.volume_voxel_cm, 1);
     sr.outside_fraction = fractionOutside(guides, vol, opt.spacing_cm);
     say("outside fraction");
     {
@@ -1224,6 +1228,7 @@ std::string json(const GridReport& g) {
                 ", \"truth_voxels\": " + std::to_string(g.hair->truth_voxels) + "}");
   if (g.outer) f.push_back("\"orientation_outer\": " + json(*g.outer));
   if (g.inside) f.push_back("\"orientation_inside\": " + json(*g.inside));
+  if (g.volume) f.push_back("\"volume_from\": " + quote(g.volume_from));
   std::string o = "{";
   for (size_t i = 0; i < f.size(); ++i) o += (i ? ", " : "") + f[i];
   return o + "}";
@@ -1338,9 +1343,10 @@ std::string toTable(const Report& r) {
     o << name << ":";
     if (g->volume) {
       std::snprintf(b, sizeof b,
-                    " IoU vs true hair volume %.3f (keeps %.1f%% of it; %zu / %zu voxels)",
+                    " IoU vs true hair volume %.3f (keeps %.1f%% of it; %zu / %zu voxels; "
+                    "from %s)",
                     g->volume->iou, 100 * g->volume->coverage, g->volume->hull_voxels,
-                    g->volume->truth_voxels);
+                    g->volume->truth_voxels, g->volume_from.c_str());
       o << b;
     }
     if (g->hair) {

@@ -284,6 +284,9 @@ struct GridReport {
   /// the volume the strands may actually occupy, vs true hair volume
   std::optional<VolumeScore> hair;
   std::optional<AngleStats> outer, inside;
+  /// what the true hair volume of `volume` and `hair` was made of: "rendered.data" (a real
+  /// model's densified strands, what the photos show) or "strands.data"
+  std::string volume_from = "strands.data";
 };
 struct Report {
   std::string truth_dir, result_dir;

@@ -316,6 +316,38 @@ TEST(Eval, TrueHairVolumeIsWhatWasRendered) {
   EXPECT_EQ(full.strands->truth_strands, truth.strands.count());
 }
 
+TEST(Eval, HullIsScoredAgainstWhatWasRendered) {
+  // The hull's true volume is the rendered hair too: a hull made of the file's strands keeps
+  // all of them, but only part of a rendering that also holds strands 3 cm beside them. The
+  // true orientation stays the file's strands, so the orientation scores do not move.
+  TempDir d;
+  writeCase(d, Eigen::Vector3f::Zero());
+  Options opt;
+  opt.truth_dir = d / "truth";
+  opt.result_dir = d / "out";
+  const Report thin = evaluate(opt);
+  ASSERT_TRUE(thin.hull && thin.hull->volume && thin.orient3d && thin.orient3d->outer);
+  EXPECT_EQ(thin.hull->volume_from, "strands.data");
+  EXPECT_EQ(thin.hull->volume->iou, 1.0);
+  Strands rendered = tiny().strands;
+  const Strands beside = tiny(Eigen::Vector3f(3, 0, 0)).strands;
+  for (size_t i = 0; i < beside.count(); ++i) {
+    const Eigen::Vector3f* s = beside.strand(i);
+    rendered.add(std::vector<Eigen::Vector3f>(s, s + beside.size(i)));
+  }
+  writeUscData(d / "truth/rendered.data", rendered);
+  const Report full = evaluate(opt);
+  ASSERT_TRUE(full.hull && full.hull->volume && full.orient3d && full.orient3d->outer);
+  EXPECT_EQ(full.hull->volume_from, "rendered.data");
+  EXPECT_EQ(full.orient3d->volume_from, "rendered.data");
+  EXPECT_GT(full.hull->volume->truth_voxels, thin.hull->volume->truth_voxels);
+  EXPECT_EQ(full.hull->volume->hull_voxels, thin.hull->volume->hull_voxels);
+  EXPECT_LT(full.hull->volume->coverage, 0.6);
+  EXPECT_LT(full.hull->volume->iou, 0.6);
+  EXPECT_EQ(full.orient3d->outer->count, thin.orient3d->outer->count);
+  EXPECT_EQ(full.orient3d->outer->median_deg, thin.orient3d->outer->median_deg);
+}
+
 TEST(Eval, ShiftedResultEndToEnd) {
   TempDir d;
   writeCase(d, Eigen::Vector3f(1, 0, 0));
