@@ -89,6 +89,14 @@ def runGraph(args, graph, capture, out, cache, env, sets=()):
     return run(cmd, out + ".log", env)
 
 
+def truthCell(r):
+    """How many true strands were scored: of the file, or (real models) of the rendered ones."""
+    st = r["ours"].get("strands", {})
+    if st.get("truth_from") == "rendered.data":
+        return "%d rendered" % st.get("truth_strands", 0)
+    return "%d of %d" % r["truth"]
+
+
 def decimatedTruth(truth, dst, keep):
     """truth/ with every k-th true strand (at most `keep`), the rest linked: the scores are
     fractions over strands, so a uniform subsample estimates them at a fraction of the cost
@@ -213,7 +221,7 @@ def table(rows):
         f = stageFigures(r["ours"])
         c += [fmt(f["mask_iou"], 3), fmt(f["pose_deg"]), fmt(f["hull_iou"], 3),
               fmt(f["orient2d_deg"], 1), fmt(f["orient3d_deg"], 1), fmt(r["time_ours"], 0),
-              "%d of %d" % r["truth"]]
+              truthCell(r)]
         out.append("| " + " | ".join(c) + " |")
     return "\n".join(out)
 

@@ -1046,21 +1046,25 @@ Report evaluate(const Options& opt) {
     }
     const Strands guides = toScored(guides_template);
     sr.guides = guides.count();
-    sr.truth_strands = truth->count();
+    // A real model's file holds the artist's strands, which its renderer densifies; the
+    // photos show the densified ones (truth/rendered.data), and so does the truth scored.
+    const Strands& scored_truth = rendered && !opt.file_truth ? *rendered : *truth;
+    sr.truth_from = rendered && !opt.file_truth ? "rendered.data" : "strands.data";
+    sr.truth_strands = scored_truth.count();
     std::string growth_path = opt.growth_mesh;
     if (growth_path.empty()) {
       growth_path = R + "/growth.obj";
       if (!exists(growth_path))
         growth_path = std::string(HAIRGRAPH_SOURCE_DIR) + "/assets/ict/growth_mesh.obj";
     }
-    const OrientedPoints tp = resample(*truth, opt.spacing_cm);
+    const OrientedPoints tp = resample(scored_truth, opt.spacing_cm);
     const OrientedPoints gp = resample(guides, opt.spacing_cm);
     OrientedPoints ip = gp;
     std::optional<TriMesh> growth;
     if (exists(growth_path)) {
       growth = readMesh(growth_path);
       if (growth->n_vertices() == guides.count()) {
-        const size_t n = std::max(truth->count(), 4 * size_t(growth->n_faces()));
+        const size_t n = std::max(scored_truth.count(), 4 * size_t(growth->n_faces()));
         const Strands interp =
             toScored(interpolateGuides(guides_template, *growth, n, opt.seed, true));
         sr.interpolated = interp.count() - guides.count();
@@ -1088,7 +1092,7 @@ Report evaluate(const Options& opt) {
           verts.add({Eigen::Vector3f(float(q[0]), float(q[1]), float(q[2]))});
         }
         verts = toScored(verts);
-        const CeilingGuides cg = ceilingGuides(*truth, verts.points, opt.ceiling_vertices);
+        const CeilingGuides cg = ceilingGuides(scored_truth, verts.points, opt.ceiling_vertices);
         ceiling_guides = cg.guides;
         StrandReport::Ceiling c;
         c.vertices = opt.ceiling_vertices;
@@ -1096,7 +1100,7 @@ Report evaluate(const Options& opt) {
         std::vector<size_t> chosen = cg.chosen;
         std::sort(chosen.begin(), chosen.end());
         c.distinct = size_t(std::unique(chosen.begin(), chosen.end()) - chosen.begin());
-        const size_t n = std::max(truth->count(), 4 * size_t(growth->n_faces()));
+        const size_t n = std::max(scored_truth.count(), 4 * size_t(growth->n_faces()));
         // Resampled for the blend to at least the guides' own vertices (32 as for ours).
         const Strands interp = interpolateGuides(cg.guides, *growth, n, opt.seed, true,
                                                  std::max(32, opt.ceiling_vertices));
@@ -1269,8 +1273,9 @@ std::string toJson(const Report& r) {
   if (r.strands) {
     const auto& s = *r.strands;
     o << ",\n  \"strands\": {\"frame\": \"" << s.frame << "\", \"guides\": " << s.guides
-      << ", \"truth_strands\": " << s.truth_strands << ", \"interpolated\": " << s.interpolated
-      << ", \"scores\": " << json(s.scores) << ", \"outside_fraction\": " << num(s.outside_fraction)
+      << ", \"truth_strands\": " << s.truth_strands << ", \"truth_from\": " << quote(s.truth_from)
+      << ", \"interpolated\": " << s.interpolated << ", \"scores\": " << json(s.scores)
+      << ", \"outside_fraction\": " << num(s.outside_fraction)
       << ", \"root_distance_cm\": " << json(s.root_distance) << ", \"volume_from\": \""
       << s.volume_from << "\", \"volume_strands\": " << s.volume_strands
       << ", \"excursion_cm\": " << json(s.excursion)
@@ -1372,8 +1377,8 @@ std::string toTable(const Report& r) {
   if (r.strands) {
     const auto& s = *r.strands;
     std::snprintf(b, sizeof b,
-                  "\nstrands (%s frame): %zu guides (+%zu interpolated) vs %zu true strands\n",
-                  s.frame.c_str(), s.guides, s.interpolated, s.truth_strands);
+                  "\nstrands (%s frame): %zu guides (+%zu interpolated) vs %zu true strands (%s)\n",
+                  s.frame.c_str(), s.guides, s.interpolated, s.truth_strands, s.truth_from.c_str());
     o << b << "  threshold        precision  recall   F1";
     if (s.ceiling) {
       std::snprintf(b, sizeof b, "    | ceiling (m = %d) precision  recall   F1",

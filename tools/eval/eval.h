@@ -237,6 +237,10 @@ AngleStats orient3dError(const std::vector<Eigen::Vector3f>& truth,
 
 struct StrandReport {
   size_t guides = 0, truth_strands = 0, interpolated = 0;
+  /// The strands precision, recall and the ceiling are scored against: truth/rendered.data
+  /// when the capture has it (the strands the photos show) unless Options::file_truth, else
+  /// truth/strands.data.
+  std::string truth_from = "strands.data";
   std::string frame = "template";  ///< where strands were compared: "template" or "truth"
   std::vector<PrScore> scores;
   double outside_fraction = 0;  ///< of guide length, outside the true hair volume
@@ -312,6 +316,10 @@ struct Options {
   /// the template (real models), whose frame is not the template's; the default compares
   /// in the template frame, where the exported hair lives.
   bool truth_frame = false;
+  /// Score precision / recall / the ceiling against truth/strands.data even when the capture
+  /// has truth/rendered.data (a real model's file strands, before the densifying that the
+  /// photos show); the true hair volume stays the rendered one.
+  bool file_truth = false;
   /// With truth_frame: the template head fitted to truth/head.obj (empty: the ICT asset).
   std::string template_head;
   /// Non-empty: write the fitted template pose there (a pose.yaml the pose node's `manual`

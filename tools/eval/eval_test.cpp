@@ -312,8 +312,22 @@ TEST(Eval, TrueHairVolumeIsWhatWasRendered) {
   EXPECT_TRUE(thin.strands->ceiling->beyond.empty());
   EXPECT_TRUE(full.strands->ceiling->beyond.empty());
   EXPECT_LT(full.strands->ceiling->excursion.max, 1.0);
-  // The F1 truth stays the file's strands.
-  EXPECT_EQ(full.strands->truth_strands, truth.strands.count());
+  // Precision and recall are scored against what was rendered too: the guides lie on the
+  // rendered blends halfway between the file's clusters (all but the last cluster's), 3.5 cm
+  // from any file strand. --file-truth scores against the file's strands, as before.
+  EXPECT_EQ(thin.strands->truth_from, "strands.data");
+  EXPECT_EQ(full.strands->truth_from, "rendered.data");
+  EXPECT_EQ(full.strands->truth_strands, rendered.count());
+  EXPECT_EQ(thin.strands->scores[0].precision, 0.0);
+  EXPECT_GT(full.strands->scores[0].precision, 0.7);
+  opt.file_truth = true;
+  const Report file = evaluate(opt);
+  ASSERT_TRUE(file.strands);
+  EXPECT_EQ(file.strands->truth_from, "strands.data");
+  EXPECT_EQ(file.strands->truth_strands, truth.strands.count());
+  EXPECT_EQ(file.strands->scores[0].precision, 0.0);
+  EXPECT_EQ(file.strands->volume_from, "rendered.data");
+  EXPECT_EQ(file.strands->beyond, full.strands->beyond);
 }
 
 TEST(Eval, HullIsScoredAgainstWhatWasRendered) {

@@ -17,7 +17,7 @@ void usage() {
       "usage: hairgraph-eval --truth DIR --result DIR [--json FILE] [--growth FILE.obj]\n"
       "                      [--excursion CM] [--u-depth CM] [--truth-frame] [-v]\n"
       "                      [--ceiling [M]] [--template-head FILE.obj] [--fit-pose FILE]\n"
-      "                      [--true-field FILE.vdb] [--true-outer FILE.vdb]\n"
+      "                      [--true-field FILE.vdb] [--true-outer FILE.vdb] [--file-truth]\n"
       "  DIR of --truth: a capture's truth/ folder (or the capture, holding truth/)\n"
       "  DIR of --result: a run's --out folder (or its stages/ folder)\n"
       "  --excursion: guides leaving the true hair volume by more are counted (2 cm)\n"
@@ -29,7 +29,9 @@ void usage() {
       "  --fit-pose FILE: write that fitted pose (the template's true pose) as a\n"
       "                 pose.yaml for the pose node's manual input\n"
       "  --ceiling [M]: also score the ceiling guides, for each growth-mesh vertex the\n"
-      "                 true strand rooted nearest, resampled to M vertices (8)\n");
+      "                 true strand rooted nearest, resampled to M vertices (8)\n"
+      "  --file-truth: score strands against truth/strands.data even when the capture\n"
+      "                 has truth/rendered.data (the densified strands the photos show)\n");
 }
 }  // namespace
 
@@ -67,6 +69,8 @@ int main(int argc, char** argv) {
       opt.growth_mesh = value();
     else if (a == "--truth-frame")
       opt.truth_frame = true;
+    else if (a == "--file-truth")
+      opt.file_truth = true;
     else if (a == "--template-head")
       opt.template_head = value();
     else if (a == "--fit-pose")
