@@ -858,10 +858,13 @@ namespace {
 
 bool exists(const std::string& p) { return fs::exists(p); }
 
-GridReport gridReport(const GridSet& g, const Strands& truth, const Pose& pose, bool orientation,
-                      std::vector<std::string>& notes, const std::string& name) {
+// `volume` holds the strands the true hair volume is made of (what was rendered); the true
+// orientation stays the truth file's strands.
+GridReport gridReport(const GridSet& g, const Strands& truth, const Strands& volume,
+                      const Pose& pose, bool orientation, std::vector<std::string>& notes,
+                      const std::string& name) {
   GridReport r;
-  const VoxelMask tv = voxelizeStrandsInFrame(truth, pose, g.frame, 1);
+  const VoxelMask tv = voxelizeStrandsInFrame(volume, pose, g.frame, 1);
   if (g.scalars.count("hull")) {
     r.volume = volumeScore(g.scalar("hull"), tv);
     if (g.scalars.count("inside_head")) {
@@ -974,6 +977,13 @@ Report evaluate(const Options& opt) {
     truth = readUscData(T + "/strands.data");
   else
     rep.notes.push_back("no truth strands.data: strand and grid metrics skipped");
+  // The true hair volume is the hair the photos show: a real model is rendered densified
+  // (hairgraph-synth's truth/rendered.data), so its file's strands alone leave gaps that
+  // the photos, and so the hull, fill.
+  std::optional<Strands> rendered;
+  if (truth && exists(T + "/rendered.data")) rendered = readUscData(T + "/rendered.data");
+  const Strands* volume_strands = rendered ? &*rendered : truth ? &*truth : nullptr;
+  const std::string volume_from = rendered ? "rendered.data" : "strands.data";
 
   // Truth substituted for the orientation stages, to rerun trace (or diffuse) on it.
   auto substitute = [&](const std::string& stage, const std::string& out, bool outer_only) {
@@ -1009,7 +1019,9 @@ Report evaluate(const Options& opt) {
                        G{"diffuse.vdb", &rep.diffuse, true}}) {
       const std::string p = R + "/" + g.file;
       if (!exists(p)) continue;
-      *g.out = gridReport(readGrids(p), *truth, *true_pose, g.orientation, rep.notes, g.file);
+      *g.out = gridReport(readGrids(p), *truth, *volume_strands, *true_pose, g.orientation,
+                          rep.notes, g.file);
+      (*g.out)->volume_from = volume_from;
       say(g.file);
     }
   }
@@ -1034,21 +1046,25 @@ Report evaluate(const Options& opt) {
     }
     const Strands guides = toScored(guides_template);
     sr.guides = guides.count();
-    sr.truth_strands = truth->count();
+    // A real model's file holds the artist's strands, which its renderer densifies; the
+    // photos show the densified ones (truth/rendered.data), and so does the truth scored.
+    const Strands& scored_truth = rendered && !opt.file_truth ? *rendered : *truth;
+    sr.truth_from = rendered && !opt.file_truth ? "rendered.data" : "strands.data";
+    sr.truth_strands = scored_truth.count();
     std::string growth_path = opt.growth_mesh;
     if (growth_path.empty()) {
       growth_path = R + "/growth.obj";
       if (!exists(growth_path))
         growth_path = std::string(HAIRGRAPH_SOURCE_DIR) + "/assets/ict/growth_mesh.obj";
     }
-    const OrientedPoints tp = resample(*truth, opt.spacing_cm);
+    const OrientedPoints tp = resample(scored_truth, opt.spacing_cm);
     const OrientedPoints gp = resample(guides, opt.spacing_cm);
     OrientedPoints ip = gp;
     std::optional<TriMesh> growth;
     if (exists(growth_path)) {
       growth = readMesh(growth_path);
       if (growth->n_vertices() == guides.count()) {
-        const size_t n = std::max(truth->count(), 4 * size_t(growth->n_faces()));
+        const size_t n = std::max(scored_truth.count(), 4 * size_t(growth->n_faces()));
         const Strands interp =
             toScored(interpolateGuides(guides_template, *growth, n, opt.seed, true));
         sr.interpolated = interp.count() - guides.count();
@@ -1076,7 +1092,7 @@ Report evaluate(const Options& opt) {
           verts.add({Eigen::Vector3f(float(q[0]), float(q[1]), float(q[2]))});
         }
         verts = toScored(verts);
-        const CeilingGuides cg = ceilingGuides(*truth, verts.points, opt.ceiling_vertices);
+        const CeilingGuides cg = ceilingGuides(scored_truth, verts.points, opt.ceiling_vertices);
         ceiling_guides = cg.guides;
         StrandReport::Ceiling c;
         c.vertices = opt.ceiling_vertices;
@@ -1084,7 +1100,7 @@ Report evaluate(const Options& opt) {
         std::vector<size_t> chosen = cg.chosen;
         std::sort(chosen.begin(), chosen.end());
         c.distinct = size_t(std::unique(chosen.begin(), chosen.end()) - chosen.begin());
-        const size_t n = std::max(truth->count(), 4 * size_t(growth->n_faces()));
+        const size_t n = std::max(scored_truth.count(), 4 * size_t(growth->n_faces()));
         // Resampled for the blend to at least the guides' own vertices (32 as for ours).
         const Strands interp = interpolateGuides(cg.guides, *growth, n, opt.seed, true,
                                                  std::max(32, opt.ceiling_vertices));
@@ -1096,17 +1112,9 @@ Report evaluate(const Options& opt) {
         rep.notes.push_back("no growth mesh: no ceiling guides");
       }
     }
-    // The true hair volume is the hair the photos show: a real model is rendered densified
-    // (hairgraph-synth's truth/rendered.data), so its file's strands alone leave gaps that
-    // the photos, and so the hull, fill.
-    std::optional<Strands> rendered;
-    if (exists(T + "/rendered.data")) {
-      rendered = readUscData(T + "/rendered.data");
-      sr.volume_from = "rendered.data";
-    }
-    const Strands& volume_strands = rendered ? *rendered : *truth;
-    sr.volume_strands = volume_strands.count();
-    const VoxelMask vol = voxelizeStrands(volume_strands, opt.volume_voxel_cm, 1);
+    sr.volume_from = volume_from;
+    sr.volume_strands = volume_strands->count();
+    const VoxelMask vol = voxelizeStrands(*volume_strands, opt.volume_voxel_cm, 1);
     sr.outside_fraction = fractionOutside(guides, vol, opt.spacing_cm);
     say("outside fraction");
     {
@@ -1224,6 +1232,7 @@ std::string json(const GridReport& g) {
                 ", \"truth_voxels\": " + std::to_string(g.hair->truth_voxels) + "}");
   if (g.outer) f.push_back("\"orientation_outer\": " + json(*g.outer));
   if (g.inside) f.push_back("\"orientation_inside\": " + json(*g.inside));
+  if (g.volume) f.push_back("\"volume_from\": " + quote(g.volume_from));
   std::string o = "{";
   for (size_t i = 0; i < f.size(); ++i) o += (i ? ", " : "") + f[i];
   return o + "}";
@@ -1264,8 +1273,9 @@ std::string toJson(const Report& r) {
   if (r.strands) {
     const auto& s = *r.strands;
     o << ",\n  \"strands\": {\"frame\": \"" << s.frame << "\", \"guides\": " << s.guides
-      << ", \"truth_strands\": " << s.truth_strands << ", \"interpolated\": " << s.interpolated
-      << ", \"scores\": " << json(s.scores) << ", \"outside_fraction\": " << num(s.outside_fraction)
+      << ", \"truth_strands\": " << s.truth_strands << ", \"truth_from\": " << quote(s.truth_from)
+      << ", \"interpolated\": " << s.interpolated << ", \"scores\": " << json(s.scores)
+      << ", \"outside_fraction\": " << num(s.outside_fraction)
       << ", \"root_distance_cm\": " << json(s.root_distance) << ", \"volume_from\": \""
       << s.volume_from << "\", \"volume_strands\": " << s.volume_strands
       << ", \"excursion_cm\": " << json(s.excursion)
@@ -1338,9 +1348,10 @@ std::string toTable(const Report& r) {
     o << name << ":";
     if (g->volume) {
       std::snprintf(b, sizeof b,
-                    " IoU vs true hair volume %.3f (keeps %.1f%% of it; %zu / %zu voxels)",
+                    " IoU vs true hair volume %.3f (keeps %.1f%% of it; %zu / %zu voxels; "
+                    "from %s)",
                     g->volume->iou, 100 * g->volume->coverage, g->volume->hull_voxels,
-                    g->volume->truth_voxels);
+                    g->volume->truth_voxels, g->volume_from.c_str());
       o << b;
     }
     if (g->hair) {
@@ -1366,8 +1377,8 @@ std::string toTable(const Report& r) {
   if (r.strands) {
     const auto& s = *r.strands;
     std::snprintf(b, sizeof b,
-                  "\nstrands (%s frame): %zu guides (+%zu interpolated) vs %zu true strands\n",
-                  s.frame.c_str(), s.guides, s.interpolated, s.truth_strands);
+                  "\nstrands (%s frame): %zu guides (+%zu interpolated) vs %zu true strands (%s)\n",
+                  s.frame.c_str(), s.guides, s.interpolated, s.truth_strands, s.truth_from.c_str());
     o << b << "  threshold        precision  recall   F1";
     if (s.ceiling) {
       std::snprintf(b, sizeof b, "    | ceiling (m = %d) precision  recall   F1",
