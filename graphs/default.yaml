@@ -71,7 +71,7 @@ nodes:
       grid: hull.grid
   # diffuse's node defaults (version 3, nodes/diffuse/README.md) flatten the observed outer
   # voxels along the hull where their direction, walked down from the roots, leaves the hull
-  # coherently (flatten 1, flatten_deg 60, flatten_leaving, flatten_coherent_deg 30): strands
+  # coherently (flatten 1, flatten_deg 60, flatten_leaving, flatten_coherent_deg 25): strands
   # stay in a thin hair layer instead of walking out of it (harolongo F1 @5 mm 0.52 -> 0.62).
   diffuse:
     type: diffuse

@@ -106,7 +106,7 @@ const NodeSpec& spec() {
          {}},
         {"flatten_coherent_deg",
          ParamType::Float,
-         "30",
+         "25",
          0,
          90,
          "observed voxels: flattened only where the direction is within this angle (mean |cos|) "
