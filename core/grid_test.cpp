@@ -5,6 +5,9 @@
 
 #include <openvdb/openvdb.h>
 
+#include <cstring>
+#include <random>
+
 using namespace hairgraph;
 
 namespace {
@@ -161,4 +164,92 @@ TEST(Grid, InconsistentFileIsError) {
   EXPECT_EQ(z.frame.nz, 2);
   EXPECT_LT((z.frame.origin - Eigen::Vector3d(2, 2.5, 3)).norm(), 1e-12);
   EXPECT_EQ(z.scalar("c")[z.frame.index(1, 0, 1)], 3.f);
+}
+
+TEST(Grid, WritesTheValuesItReads) {
+  // The files are written without Blosc (active-mask compression only, hull 2, orient3d 3,
+  // diffuse 3); the values read back must be the ones OpenVDB's default encoding (Blosc/LZ4
+  // per leaf, what the files were before) gives, bit for bit, on a pipeline-sized frame with
+  // sparse values of every kind: denormals, negatives, huge, signed zeros inside vectors.
+  GridSet g;
+  g.frame.nx = 90;
+  g.frame.ny = 67;
+  g.frame.nz = 61;
+  g.frame.voxel = 3.137;
+  g.frame.origin = Eigen::Vector3d(-140.5, -90.25, -95.125);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(-2.f, 2.f);
+  const float odd[] = {1e-40f, -1e-42f, 3.4e38f, -0.f, 1.f, 0.5f, -7.25f};
+  std::vector<float> hull(g.frame.size(), 0.f), conf(g.frame.size(), 0.f);
+  std::vector<Eigen::Vector3f> ori(g.frame.size(), Eigen::Vector3f::Zero());
+  for (size_t v = 0; v < g.frame.size(); ++v) {
+    if (rng() % 3 == 0) continue;  // background
+    hull[v] = 1.f;
+    conf[v] = rng() % 5 == 0 ? odd[rng() % 7] : u(rng);
+    ori[v] = rng() % 7 == 0 ? Eigen::Vector3f(-0.f, odd[rng() % 7], 0.f)
+                            : Eigen::Vector3f(u(rng), u(rng), u(rng));
+  }
+  g.scalars["hull"] = hull;
+  g.scalars["confidence"] = conf;
+  g.vectors["orientation"] = ori;
+  detail::TempDir d;
+  writeGrids(d.file("new.vdb"), g);
+  {
+    // The old encoding: the same sparse grids through OpenVDB's default compression.
+    openvdb::initialize();
+    auto xform = openvdb::math::Transform::createLinearTransform(g.frame.voxel);
+    xform->postTranslate(
+        openvdb::Vec3d(g.frame.origin.x(), g.frame.origin.y(), g.frame.origin.z()));
+    openvdb::GridPtrVec grids;
+    for (const auto& [name, vals] : g.scalars) {
+      auto s = openvdb::FloatGrid::create(0.f);
+      s->setName(name);
+      s->setTransform(xform->copy());
+      auto acc = s->getAccessor();
+      for (size_t v = 0; v < vals.size(); ++v)
+        if (vals[v] != 0.f) {
+          const Eigen::Vector3i c = g.frame.coords(v);
+          acc.setValue(openvdb::Coord(c.x(), c.y(), c.z()), vals[v]);
+        }
+      grids.push_back(s);
+    }
+    auto o = openvdb::Vec3fGrid::create(openvdb::Vec3f(0.f));
+    o->setName("orientation");
+    o->setTransform(xform->copy());
+    auto acc = o->getAccessor();
+    for (size_t v = 0; v < ori.size(); ++v) {
+      const openvdb::Vec3f x(ori[v].x(), ori[v].y(), ori[v].z());
+      if (x != openvdb::Vec3f(0.f)) {
+        const Eigen::Vector3i c = g.frame.coords(v);
+        acc.setValue(openvdb::Coord(c.x(), c.y(), c.z()), x);
+      }
+    }
+    grids.push_back(o);
+    openvdb::MetaMap meta;
+    meta.insertMeta("hairgraph:nx", openvdb::Int32Metadata(g.frame.nx));
+    meta.insertMeta("hairgraph:ny", openvdb::Int32Metadata(g.frame.ny));
+    meta.insertMeta("hairgraph:nz", openvdb::Int32Metadata(g.frame.nz));
+    openvdb::io::File f(d.file("old.vdb"));
+    EXPECT_TRUE(f.compression() & openvdb::io::COMPRESS_BLOSC);  // the default here
+    f.write(grids, meta);
+    f.close();
+  }
+  const GridSet a = readGrids(d.file("new.vdb")), b = readGrids(d.file("old.vdb"));
+  auto sameBits = [](const auto& x, const auto& y) {
+    return x.size() == y.size() && std::memcmp(x.data(), y.data(), x.size() * sizeof(x[0])) == 0;
+  };
+  EXPECT_EQ(a.frame.nx, b.frame.nx);
+  EXPECT_EQ(a.frame.voxel, b.frame.voxel);
+  EXPECT_EQ(a.frame.origin, b.frame.origin);
+  for (const char* n : {"hull", "confidence"}) EXPECT_TRUE(sameBits(a.scalar(n), b.scalar(n))) << n;
+  EXPECT_TRUE(sameBits(a.vector("orientation"), b.vector("orientation")));
+  // And they are the values written (zeros as +0: the background).
+  std::vector<float> c0 = conf;
+  for (auto& v : c0) v = v == 0.f ? 0.f : v;
+  EXPECT_TRUE(sameBits(a.scalar("confidence"), c0));
+  size_t differ = 0;  // non-zero vectors keep their bits, signed zeros included
+  for (size_t v = 0; v < ori.size(); ++v)
+    if (ori[v] != Eigen::Vector3f::Zero())
+      differ += std::memcmp(a.vector("orientation")[v].data(), ori[v].data(), 12) != 0;
+  EXPECT_EQ(differ, 0u);
 }

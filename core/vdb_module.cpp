@@ -299,6 +299,11 @@ void writeVdb(const std::string& path, const GridSet& grids) {
       meta.insertMeta("hairgraph:file_bytes", openvdb::Int64Metadata(0));
       {
         openvdb::io::File file(tmp);
+        // Active-mask compression only, no Blosc: OpenVDB compresses each 512-voxel leaf
+        // buffer with its own Blosc/LZ4 call, twice (once to size it, once to write it), and
+        // LZ4 clears its 16 kB state each time: 0.12 G instructions of orient3d's 0.29 G
+        // write. The values read back are the same (Grid.WritesTheValuesItReads).
+        file.setCompression(openvdb::io::COMPRESS_ACTIVE_MASK);
         file.write(out, meta);
         file.close();
       }

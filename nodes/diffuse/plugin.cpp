@@ -135,17 +135,17 @@ void run(NodeContext& ctx) {
   // The picture on the other core while the grid file is written (OpenVDB's writer is serial).
   tbb::parallel_invoke([&] { writeGrids(ctx.output("grid"), out); },
                        [&] {
-                         writeImage(dir + "/diffuse_slices.png",
-                                    slicePicture(grid.frame, [&](size_t i) {
-                                      const auto& o = r.orientation[i];
-                                      if (r.inside_head[i] && !r.known[i])
-                                        return cv::Vec3b(90, 90, 140);
-                                      if (o.squaredNorm() > 0)
-                                        return cv::Vec3b(uint8_t(255 * std::abs(o.z())),
-                                                         uint8_t(255 * std::abs(o.y())),
-                                                         uint8_t(255 * std::abs(o.x())));
-                                      return cv::Vec3b(0, 0, 0);
-                                    }));
+                         writePicture(dir + "/diffuse_slices.png",
+                                      slicePicture(grid.frame, [&](size_t i) {
+                                        const auto& o = r.orientation[i];
+                                        if (r.inside_head[i] && !r.known[i])
+                                          return cv::Vec3b(90, 90, 140);
+                                        if (o.squaredNorm() > 0)
+                                          return cv::Vec3b(uint8_t(255 * std::abs(o.z())),
+                                                           uint8_t(255 * std::abs(o.y())),
+                                                           uint8_t(255 * std::abs(o.x())));
+                                        return cv::Vec3b(0, 0, 0);
+                                      }));
                        });
   ctx.progress(1.0);
 }
@@ -154,7 +154,7 @@ void run(NodeContext& ctx) {
 }  // namespace hairgraph
 
 HAIRGRAPH_NODE_ENTRY {
-  static const hairgraph::NodeDescriptor d{hairgraph::kAbiVersion, "diffuse", 2, &hairgraph::spec,
+  static const hairgraph::NodeDescriptor d{hairgraph::kAbiVersion, "diffuse", 3, &hairgraph::spec,
                                            &hairgraph::run};
   return &d;
 }

@@ -71,16 +71,16 @@ void run(NodeContext& ctx) {
   std::filesystem::create_directories(dir);
   // The two pictures (two PNG encodes) on the other core while the grid file is written
   // (OpenVDB's writer is serial; hull is on a re-segmenting rerun's serial chain).
-  tbb::parallel_invoke([&] { writeGrids(ctx.output("grid"), toGridSet(h)); },
-                       [&] {
-                         writeImage(dir + "/hull_slices.png", slicePicture(h.frame, [&](size_t i) {
-                                      return h.outer[i]  ? cv::Vec3b(80, 220, 255)
-                                             : h.hull[i] ? cv::Vec3b(60, 120, 160)
-                                                         : cv::Vec3b(0, 0, 0);
-                                    }));
-                         writeImage(dir + "/hull_projections.png",
-                                    projectionPicture(h.frame, h.hull));
-                       });
+  tbb::parallel_invoke(
+      [&] { writeGrids(ctx.output("grid"), toGridSet(h)); },
+      [&] {
+        writePicture(dir + "/hull_slices.png", slicePicture(h.frame, [&](size_t i) {
+                       return h.outer[i]  ? cv::Vec3b(80, 220, 255)
+                              : h.hull[i] ? cv::Vec3b(60, 120, 160)
+                                          : cv::Vec3b(0, 0, 0);
+                     }));
+        writePicture(dir + "/hull_projections.png", projectionPicture(h.frame, h.hull));
+      });
   ctx.progress(1.0);
 }
 
@@ -88,7 +88,7 @@ void run(NodeContext& ctx) {
 }  // namespace hairgraph
 
 HAIRGRAPH_NODE_ENTRY {
-  static const hairgraph::NodeDescriptor d{hairgraph::kAbiVersion, "hull", 1, &hairgraph::spec,
+  static const hairgraph::NodeDescriptor d{hairgraph::kAbiVersion, "hull", 2, &hairgraph::spec,
                                            &hairgraph::run};
   return &d;
 }

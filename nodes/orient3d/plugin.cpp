@@ -140,7 +140,7 @@ void run(NodeContext& ctx) {
                          // Outer voxels are rarely on the mid slices: show, per column, the
                          // first oriented voxel seen from each side through a slab picture;
                          // simplest honest picture: mid slices.
-                         writeImage(
+                         writePicture(
                              dir + "/orient3d_slices.png", slicePicture(grid.frame, [&](size_t i) {
                                const auto& o = r.orientation[i];
                                if (o.squaredNorm() > 0)
@@ -157,7 +157,7 @@ void run(NodeContext& ctx) {
 }  // namespace hairgraph
 
 HAIRGRAPH_NODE_ENTRY {
-  static const hairgraph::NodeDescriptor d{hairgraph::kAbiVersion, "orient3d", 2, &hairgraph::spec,
+  static const hairgraph::NodeDescriptor d{hairgraph::kAbiVersion, "orient3d", 3, &hairgraph::spec,
                                            &hairgraph::run};
   return &d;
 }
