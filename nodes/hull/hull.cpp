@@ -92,7 +92,20 @@ std::vector<uint8_t> countHairViews(const GridFrame& f, const std::vector<MaskVi
         t.z[r][size_t(k)] = pr.a(r, 2) * (f.origin.z() + f.voxel * double(k));
     }
   }
+  // Where a projection's row does not depend on x or its column not on y (every camera
+  // turning about the vertical: a(1,0) = a(0,1) = 0, so those terms are +-0), the row is
+  // taken once per (j, k) and the columns once per k: adding a signed zero changes at most
+  // the sign of a zero sum, whose floor is the same, so the pixels are the ones the full sums
+  // give (HullVotes.SeparableSumsAreTheProjection: its nominal views take this path, the tilted,
+  // rolled ones the other).
+  std::vector<char> row_free_of_x(views.size()), col_free_of_y(views.size());
+  for (size_t vi = 0; vi < views.size(); ++vi) {
+    const Terms& t = terms[vi];
+    row_free_of_x[vi] = std::all_of(t.x[1].begin(), t.x[1].end(), [](double v) { return v == 0; });
+    col_free_of_y[vi] = std::all_of(t.y[0].begin(), t.y[0].end(), [](double v) { return v == 0; });
+  }
   tbb::parallel_for(0, f.nz, [&](int k) {
+    std::vector<int> cols_of_x(size_t(f.nx));
     for (size_t vi = 0; vi < views.size(); ++vi) {
       const cv::Mat& m = views[vi].mask;
       const int cols = m.cols, rows = m.rows;
@@ -102,6 +115,23 @@ std::vector<uint8_t> countHairViews(const GridFrame& f, const std::vector<MaskVi
       const double* tx0 = t.x[0].data();
       const double* tx1 = t.x[1].data();
       const double z0 = t.z[0][size_t(k)], z1 = t.z[1][size_t(k)];
+      if (row_free_of_x[vi] && col_free_of_y[vi]) {
+        const double y00 = t.y[0][0];
+        for (int i = 0; i < f.nx; ++i)
+          cols_of_x[size_t(i)] = floorToInt(((tx0[i] + y00) + z0) + t.b[0]);
+        for (int j = 0; j < f.ny; ++j) {
+          const int r = floorToInt(((tx1[0] + t.y[1][size_t(j)]) + z1) + t.b[1]);
+          if (r < 0 || r >= rows) continue;  // unseen = not hair
+          const uint8_t* line = px + size_t(r) * step;
+          uint8_t* out = &votes[f.index(0, j, k)];
+          for (int i = 0; i < f.nx; ++i) {
+            const int c = cols_of_x[size_t(i)];
+            if (c < 0 || c >= cols) continue;
+            if (line[c] >= 128) ++out[i];
+          }
+        }
+        continue;
+      }
       for (int j = 0; j < f.ny; ++j) {
         const double y0 = t.y[0][size_t(j)], y1 = t.y[1][size_t(j)];
         uint8_t* out = &votes[f.index(0, j, k)];
