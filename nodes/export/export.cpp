@@ -177,7 +177,7 @@ ExportReport exportHair(const Strands& world, const Pose& pose, const TriMesh& g
   if (!paths.ply.empty()) writeStrandsPly(paths.ply, g);
   if (!paths.obj.empty()) writeStrandsObj(paths.obj, g);
   if (!paths.strands.empty()) writeStrands(paths.strands, g);
-  if (!paths.picture.empty()) writeImage(paths.picture, guidesPicture(g, growth));
+  if (!paths.picture.empty()) writePicture(paths.picture, guidesPicture(g, growth));
   return r;
 }
 

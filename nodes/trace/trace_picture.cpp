@@ -64,7 +64,7 @@ void drawView(const std::string& path, const Strands& s, const std::vector<Eigen
     for (const auto& r : *roots)
       cv::circle(img, fix(px(r)), 2 * 8, cv::Scalar(0, 0, 0), -1, cv::LINE_AA, kShift);
   // core's writer (atomic); OpenCV's imgcodecs would add ~100 shared libraries to the plugin.
-  writeImage(path, img);
+  writePicture(path, img);
 }
 }  // namespace
 
