@@ -41,6 +41,14 @@ int main(int argc, char** argv) {
   app.add_option("--jitter-px", o.jitter_px, "camera centre errors, +- pixels");
   app.add_option("--truth-strands", o.truth_strands, "strands kept in truth/strands.data (0: all)");
   app.add_option("--jpeg-quality", o.jpeg_quality, "JPEG quality")->capture_default_str();
+  std::string correct, masks;
+  int per_view = 2;
+  app.add_option("--correct", correct,
+                 "instead of rendering: copy this capture (with truth/) to --out with one more "
+                 "round of strokes where the masks of --masks are wrong");
+  app.add_option("--masks", masks, "with --correct: a run's stages/masks folder");
+  app.add_option("--strokes-per-view", per_view, "with --correct: lines added per view, at most")
+      ->capture_default_str();
   bool no_strokes = false, no_shadows = false;
   app.add_flag("--no-strokes", no_strokes, "do not write NNN.strokes.png");
   app.add_flag("--no-shadows", no_shadows, "no hair self-shadowing (faster)");
@@ -53,6 +61,22 @@ int main(int argc, char** argv) {
     return 2;
   }
   o.render.textured_background = background == "textured";
+  if (!correct.empty()) {
+    if (masks.empty()) {
+      std::cerr << "hairgraph-synth: --correct needs --masks\n";
+      return 2;
+    }
+    try {
+      const CorrectionStats st = correctCapture(
+          correct, masks, out, per_view, [](const std::string& s) { std::cerr << s << "\n"; });
+      std::cout << "wrote " << out << ": " << st.blue << " blue and " << st.red
+                << " red lines added over " << st.regions << " wrong regions\n";
+    } catch (const std::exception& e) {
+      std::cerr << "hairgraph-synth: " << e.what() << "\n";
+      return 1;
+    }
+    return 0;
+  }
   try {
     const SynthStats st =
         makeSyntheticCapture(o, out, [](const std::string& s) { std::cerr << s << std::endl; });

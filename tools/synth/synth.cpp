@@ -15,6 +15,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -22,6 +23,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <map>
 #include <sstream>
 
 namespace hairgraph {
@@ -153,6 +155,69 @@ void writeObj(const std::string& path, const std::vector<Eigen::Vector3f>& v,
   writeFileAtomic(path, o.str());
 }
 
+namespace detail {
+
+// A wandering line from a point deep in `dist`, stopping before it nears the edge; drawn
+// into `strokes` in `colour`. False when no point lies deep enough.
+bool walkStroke(const cv::Mat& dist, float margin, int max_len, const cv::Scalar& colour, int thick,
+                Rng& rng, cv::Mat& strokes) {
+  double max_dist = 0;
+  cv::minMaxLoc(dist, nullptr, &max_dist);
+  margin = std::min(margin, float(0.45 * max_dist));  // small images, thin hair
+  std::vector<cv::Point> cand;
+  for (int r = 0; r < dist.rows; r += 3)
+    for (int c = 0; c < dist.cols; c += 3)
+      if (dist.at<float>(r, c) > margin * 1.8f) cand.emplace_back(c, r);
+  if (cand.empty()) return false;
+  cv::Point2f p = cand[size_t(rng.uniform() * float(cand.size())) % cand.size()];
+  auto roomAt = [&](cv::Point2f q) {
+    return q.x >= 0 && q.y >= 0 && q.x < dist.cols - 1 && q.y < dist.rows - 1 &&
+           dist.at<float>(int(q.y), int(q.x)) >= margin;
+  };
+  // A user strokes along the region: pick among the directions with the longest free run.
+  std::vector<std::pair<float, float>> runs;
+  for (int k = 0; k < 24; ++k) {
+    const float a = 6.2831853f * float(k) / 24.f;
+    const cv::Point2f d(std::cos(a), std::sin(a));
+    float len = 0;
+    while (len < float(max_len) && roomAt(p + (len + 3.f) * d)) len += 3.f;
+    runs.emplace_back(len, a);
+  }
+  std::sort(runs.rbegin(), runs.rend());
+  float ang = runs[size_t(rng.uniform() * 3.f) % 3].second;
+  const float turn = rng.uniform(-0.012f, 0.012f);
+  // Sloppy: a line may stop a little short or run a little close to the edge.
+  const float stop = margin * rng.uniform(0.5f, 1.0f);
+  std::vector<cv::Point> line{cv::Point(int(p.x), int(p.y))};
+  for (int k = 0; k < max_len; k += 3) {
+    ang += 3.f * turn + 0.02f * rng.normal();
+    const cv::Point2f q = p + 3.f * cv::Point2f(std::cos(ang), std::sin(ang));
+    if (q.x < 0 || q.y < 0 || q.x >= dist.cols - 1 || q.y >= dist.rows - 1) break;
+    if (dist.at<float>(int(q.y), int(q.x)) < stop) break;
+    p = q;
+    line.emplace_back(int(p.x), int(p.y));
+  }
+  if (line.size() < 8) return false;
+  cv::polylines(strokes, line, false, colour, thick, cv::LINE_AA);
+  return true;
+}
+
+// Anti-aliased edges would mix colours: keep pure blue / red / black.
+cv::Mat pureStrokes(const cv::Mat& strokes) {
+  cv::Mat out = cv::Mat::zeros(strokes.size(), CV_8UC3);
+  for (int r = 0; r < strokes.rows; ++r)
+    for (int c = 0; c < strokes.cols; ++c) {
+      const cv::Vec3b v = strokes.at<cv::Vec3b>(r, c);
+      if (v[0] >= 128 && v[0] >= v[2])
+        out.at<cv::Vec3b>(r, c) = cv::Vec3b(255, 0, 0);
+      else if (v[2] >= 128)
+        out.at<cv::Vec3b>(r, c) = cv::Vec3b(0, 0, 255);
+    }
+  return out;
+}
+
+}  // namespace detail
+
 cv::Mat drawStrokes(const cv::Mat& hair, const cv::Mat& face, uint64_t seed) {
   detail::Rng rng(seed * 7919 + 17);
   cv::Mat strokes = cv::Mat::zeros(hair.size(), CV_8UC3);
@@ -165,48 +230,8 @@ cv::Mat drawStrokes(const cv::Mat& hair, const cv::Mat& face, uint64_t seed) {
   cv::bitwise_not(binHair, notHair);
   if (!face.empty()) notHair.setTo(0, face);  // the face gets its own stroke
   cv::distanceTransform(notHair, outside, cv::DIST_L2, 5);
-
-  // A wandering line from a point deep in `dist`, stopping before it nears the edge.
   auto walk = [&](const cv::Mat& dist, float margin, int max_len, const cv::Scalar& colour) {
-    double max_dist = 0;
-    cv::minMaxLoc(dist, nullptr, &max_dist);
-    margin = std::min(margin, float(0.45 * max_dist));  // small images, thin hair
-    std::vector<cv::Point> cand;
-    for (int r = 0; r < dist.rows; r += 3)
-      for (int c = 0; c < dist.cols; c += 3)
-        if (dist.at<float>(r, c) > margin * 1.8f) cand.emplace_back(c, r);
-    if (cand.empty()) return false;
-    cv::Point2f p = cand[size_t(rng.uniform() * float(cand.size())) % cand.size()];
-    auto roomAt = [&](cv::Point2f q) {
-      return q.x >= 0 && q.y >= 0 && q.x < dist.cols - 1 && q.y < dist.rows - 1 &&
-             dist.at<float>(int(q.y), int(q.x)) >= margin;
-    };
-    // A user strokes along the region: pick among the directions with the longest free run.
-    std::vector<std::pair<float, float>> runs;
-    for (int k = 0; k < 24; ++k) {
-      const float a = 6.2831853f * float(k) / 24.f;
-      const cv::Point2f d(std::cos(a), std::sin(a));
-      float len = 0;
-      while (len < float(max_len) && roomAt(p + (len + 3.f) * d)) len += 3.f;
-      runs.emplace_back(len, a);
-    }
-    std::sort(runs.rbegin(), runs.rend());
-    float ang = runs[size_t(rng.uniform() * 3.f) % 3].second;
-    const float turn = rng.uniform(-0.012f, 0.012f);
-    // Sloppy: a line may stop a little short or run a little close to the edge.
-    const float stop = margin * rng.uniform(0.5f, 1.0f);
-    std::vector<cv::Point> line{cv::Point(int(p.x), int(p.y))};
-    for (int k = 0; k < max_len; k += 3) {
-      ang += 3.f * turn + 0.02f * rng.normal();
-      const cv::Point2f q = p + 3.f * cv::Point2f(std::cos(ang), std::sin(ang));
-      if (q.x < 0 || q.y < 0 || q.x >= dist.cols - 1 || q.y >= dist.rows - 1) break;
-      if (dist.at<float>(int(q.y), int(q.x)) < stop) break;
-      p = q;
-      line.emplace_back(int(p.x), int(p.y));
-    }
-    if (line.size() < 8) return false;
-    cv::polylines(strokes, line, false, colour, thick, cv::LINE_AA);
-    return true;
+    return detail::walkStroke(dist, margin, max_len, colour, thick, rng, strokes);
   };
   const int n_hair = 2 + int(rng.uniform() * 2.f);
   for (int i = 0, tries = 0; i < n_hair && tries < 20; ++tries)
@@ -220,17 +245,132 @@ cv::Mat drawStrokes(const cv::Mat& hair, const cv::Mat& face, uint64_t seed) {
     for (int tries = 0; tries < 10; ++tries)
       if (walk(fd, float(thick) * 2.5f, int(rng.uniform(40.f, 100.f)), red)) break;
   }
-  // Anti-aliased edges would mix colours: keep pure blue / red / black.
-  cv::Mat out = cv::Mat::zeros(strokes.size(), CV_8UC3);
-  for (int r = 0; r < strokes.rows; ++r)
-    for (int c = 0; c < strokes.cols; ++c) {
-      const cv::Vec3b v = strokes.at<cv::Vec3b>(r, c);
-      if (v[0] >= 128 && v[0] >= v[2])
-        out.at<cv::Vec3b>(r, c) = cv::Vec3b(255, 0, 0);
-      else if (v[2] >= 128)
-        out.at<cv::Vec3b>(r, c) = cv::Vec3b(0, 0, 255);
+  return detail::pureStrokes(strokes);
+}
+
+CorrectionStats correctionStrokes(const cv::Mat& ours, const cv::Mat& truth, cv::Mat& strokes,
+                                  int max_strokes, int min_area) {
+  if (ours.size() != truth.size() || strokes.size() != truth.size() || ours.type() != CV_8UC1 ||
+      truth.type() != CV_8UC1 || strokes.type() != CV_8UC3)
+    throw Error("correction strokes: the mask, the true mask and the strokes differ in size");
+  const int thick = std::max(2, truth.rows / 120);
+  cv::Mat o = ours > 127, t = truth > 127;
+  // Wrong regions, the largest first: hair we missed takes a blue line, what we took for
+  // hair a red one, each drawn along the region's inside as a user would after the overlay.
+  struct Region {
+    int area;
+    bool missed;
+    cv::Mat mask;
+  };
+  std::vector<Region> regions;
+  for (const bool missed : {true, false}) {
+    const cv::Mat wrong = missed ? (t & ~o) : (o & ~t);
+    cv::Mat labels, stats, centroids;
+    const int n = cv::connectedComponentsWithStats(wrong, labels, stats, centroids, 8);
+    for (int k = 1; k < n; ++k)
+      if (stats.at<int>(k, cv::CC_STAT_AREA) >= min_area)
+        regions.push_back({stats.at<int>(k, cv::CC_STAT_AREA), missed, labels == k});
+  }
+  std::sort(regions.begin(), regions.end(),
+            [](const Region& a, const Region& b) { return a.area > b.area; });
+  CorrectionStats st;
+  st.regions = regions.size();
+  cv::Mat drawn = cv::Mat::zeros(strokes.size(), CV_8UC3);
+  const cv::Mat close3 = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(5, 5));
+  for (const Region& r : regions) {
+    if (int(st.blue + st.red) >= max_strokes) break;
+    // The region as a person sees it (speckle merged), and its centre line: the mean of its
+    // deep points in each 12 px step along its long axis, neighbouring steps joined.
+    cv::Mat m, dist;
+    cv::morphologyEx(r.mask, m, cv::MORPH_CLOSE, close3);
+    cv::distanceTransform(m, dist, cv::DIST_L2, 5);
+    double max_d = 0;
+    cv::minMaxLoc(dist, nullptr, &max_d);
+    if (max_d < 2) continue;
+    // Deep points: where a line of the strokes' width fits.
+    const int width = std::clamp(int(0.8 * max_d), 2, thick);
+    std::vector<cv::Point> pts;
+    for (int y = 0; y < dist.rows; ++y)
+      for (int x = 0; x < dist.cols; ++x)
+        if (dist.at<float>(y, x) >= 0.5f * float(width) + 0.5f) pts.emplace_back(x, y);
+    if (pts.size() < 8) continue;
+    cv::Mat data(int(pts.size()), 2, CV_32F);
+    for (size_t i = 0; i < pts.size(); ++i) {
+      data.at<float>(int(i), 0) = float(pts[i].x);
+      data.at<float>(int(i), 1) = float(pts[i].y);
     }
-  return out;
+    const cv::PCA pca(data, cv::noArray(), cv::PCA::DATA_AS_ROW, 1);
+    const cv::Point2f mean(pca.mean.at<float>(0), pca.mean.at<float>(1)),
+        axis(pca.eigenvectors.at<float>(0, 0), pca.eigenvectors.at<float>(0, 1));
+    std::map<int, std::pair<cv::Point2f, int>> bins;
+    for (const cv::Point& q : pts) {
+      auto& b = bins[int(std::floor((cv::Point2f(q) - mean).dot(axis) / 12.f))];
+      b.first += cv::Point2f(q);
+      ++b.second;
+    }
+    std::vector<std::pair<int, cv::Point>> ridge;
+    for (const auto& [bin, b] : bins) ridge.emplace_back(bin, cv::Point(b.first / float(b.second)));
+    cv::Mat line = cv::Mat::zeros(strokes.size(), CV_8UC3);
+    const cv::Scalar colour = r.missed ? cv::Scalar(255, 0, 0) : cv::Scalar(0, 0, 255);
+    int segments = 0;
+    for (size_t i = 1; i < ridge.size(); ++i)
+      if (ridge[i].first == ridge[i - 1].first + 1) {
+        const auto a = ridge.begin() + long(i - 1), b = ridge.begin() + long(i);
+        cv::line(line, a->second, b->second, colour, width, cv::LINE_8);
+        ++segments;
+      }
+    if (segments == 0) continue;
+    // Never on the wrong side: the line is kept within the region.
+    line.setTo(0, m == 0);
+    line.copyTo(drawn, m);
+    ++(r.missed ? st.blue : st.red);
+  }
+  // New lines over the old strokes; the old ones stay where the new leave them.
+  const cv::Mat pure = detail::pureStrokes(drawn);
+  cv::Mat any;
+  cv::cvtColor(pure, any, cv::COLOR_BGR2GRAY);
+  pure.copyTo(strokes, any > 0);
+  return st;
+}
+
+CorrectionStats correctCapture(const std::string& capture, const std::string& masks,
+                               const std::string& out, int strokes_per_view,
+                               const std::function<void(const std::string&)>& log) {
+  namespace fs = std::filesystem;
+  const fs::path cap(capture), truth = fs::path(capture) / "truth";
+  if (!fs::is_directory(truth))
+    throw Error("--correct: " + truth.string() + " is missing (a capture with truth/ is needed)");
+  if (fs::exists(out) && fs::equivalent(out, capture))
+    throw Error("--correct: --out must not be the capture itself");
+  fs::create_directories(out);
+  // Everything but the strokes as it was (truth/ included, for scoring the new round).
+  fs::copy(capture, out, fs::copy_options::recursive | fs::copy_options::overwrite_existing);
+  CorrectionStats total;
+  for (const auto& e : fs::directory_iterator(truth)) {
+    const std::string name = e.path().filename().string();
+    const size_t dot = name.find(".mask.png");
+    if (dot == std::string::npos || dot + 9 != name.size()) continue;
+    const std::string view = name.substr(0, dot);
+    const cv::Mat t = readMask(e.path().string());
+    const std::string ours_path = (fs::path(masks) / (view + ".png")).string();
+    if (!fs::exists(ours_path))
+      throw Error("--correct: no mask " + ours_path + " for view " + view);
+    cv::Mat ours = readMask(ours_path);
+    if (ours.size() != t.size()) cv::resize(ours, ours, t.size(), 0, 0, cv::INTER_NEAREST);
+    const std::string sp = (cap / (view + ".strokes.png")).string();
+    cv::Mat strokes = fs::exists(sp) ? readImageBgr(sp) : cv::Mat::zeros(t.size(), CV_8UC3);
+    if (strokes.size() != t.size())
+      throw Error("--correct: " + sp + " is not the size of the view's true mask");
+    const CorrectionStats st = correctionStrokes(ours, t, strokes, strokes_per_view, 150);
+    writeImage((fs::path(out) / (view + ".strokes.png")).string(), strokes);
+    if (log)
+      log(view + ": " + std::to_string(st.regions) + " wrong regions, " + std::to_string(st.blue) +
+          " blue and " + std::to_string(st.red) + " red lines added");
+    total.regions += st.regions;
+    total.blue += st.blue;
+    total.red += st.red;
+  }
+  return total;
 }
 
 SynthStats makeSyntheticCapture(const SynthOptions& opt, const std::string& out_dir,

@@ -67,6 +67,24 @@ std::string viewName(double azimuth_deg);
 /// a few pixels.
 cv::Mat drawStrokes(const cv::Mat& hair_mask, const cv::Mat& face_mask, uint64_t seed);
 
+/// What correctionStrokes drew: wrong regions of at least min_area pixels, and the lines.
+struct CorrectionStats {
+  size_t regions = 0, blue = 0, red = 0;
+};
+/// The user's next round (paper 3.1.2: strokes are added until the mask is right): over
+/// `strokes` (BGR, as drawStrokes makes them), up to `max_strokes` lines, one in each of the
+/// largest regions where `ours` and `truth` (8-bit masks, 255 = hair) disagree: blue in
+/// hair `ours` missed, red where `ours` took non-hair for hair. Regions too thin for a line
+/// of the strokes' width get none.
+CorrectionStats correctionStrokes(const cv::Mat& ours, const cv::Mat& truth, cv::Mat& strokes,
+                                  int max_strokes, int min_area);
+
+/// A copy of `capture` (which has truth/) at `out` whose every view's strokes get the next
+/// round of correctionStrokes against the run's masks in `masks` (a run's stages/masks).
+CorrectionStats correctCapture(const std::string& capture, const std::string& masks,
+                               const std::string& out, int strokes_per_view,
+                               const std::function<void(const std::string&)>& log = {});
+
 /// Writes an orientation map in orient_map.h's file form with half-float channels.
 void writeOrientTruth(const std::string& path, const OrientMap& map);
 /// Writes a plain OBJ (v, f; vertex order kept).

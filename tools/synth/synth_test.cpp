@@ -7,6 +7,7 @@
 #include <hairgraph/hairio.h>
 #include <hairgraph/image.h>
 #include <hairgraph/landmarks.h>
+#include <hairgraph/node.h>
 #include <hairgraph/orient_map.h>
 #include <hairgraph/pose.h>
 
@@ -293,6 +294,57 @@ TEST(Capture, RealModelTruthKeepsWhatWasRendered) {
   EXPECT_GT(by_rendered, 0.97);
   EXPECT_LT(by_file, 0.8 * by_rendered) << by_file << " " << by_rendered;
   fs::remove_all(dir);
+}
+
+TEST(Strokes, CorrectionLinesLieInTheWrongRegionsLargestFirst) {
+  // True hair: a 200 x 300 block. Ours misses a 40 x 160 strip of it (needs blue), takes a
+  // 30 x 120 strip of background (needs red) and a 2 px sliver (too thin for a line).
+  cv::Mat truth = cv::Mat::zeros(480, 360, CV_8UC1), ours;
+  truth(cv::Rect(80, 100, 200, 300)).setTo(255);
+  ours = truth.clone();
+  ours(cv::Rect(100, 150, 40, 160)).setTo(0);
+  ours(cv::Rect(300, 200, 30, 120)).setTo(255);
+  ours(cv::Rect(40, 100, 2, 200)).setTo(255);
+  cv::Mat strokes = cv::Mat::zeros(truth.size(), CV_8UC3);
+  cv::line(strokes, {200, 120}, {200, 300}, cv::Scalar(255, 0, 0), 4);  // an old hair stroke
+  const cv::Mat old = strokes.clone();
+  const CorrectionStats st = correctionStrokes(ours, truth, strokes, 4, 150);
+  EXPECT_EQ(st.regions, 3u);  // the sliver counts, but no line fits in it
+  EXPECT_EQ(st.blue, 1u);
+  EXPECT_EQ(st.red, 1u);
+  const cv::Mat missed = (truth > 0) & (ours == 0), extra = (ours > 0) & (truth == 0);
+  int blue_in = 0, red_in = 0, wrong = 0;
+  cv::Rect blue_box, red_box;
+  for (int y = 0; y < strokes.rows; ++y)
+    for (int x = 0; x < strokes.cols; ++x) {
+      const cv::Vec3b v = strokes.at<cv::Vec3b>(y, x);
+      if (v == old.at<cv::Vec3b>(y, x)) continue;
+      const bool blue = v == cv::Vec3b(255, 0, 0), red = v == cv::Vec3b(0, 0, 255);
+      if (blue && missed.at<uint8_t>(y, x)) {
+        ++blue_in;
+        blue_box |= cv::Rect(x, y, 1, 1);
+      } else if (red && extra.at<uint8_t>(y, x)) {
+        ++red_in;
+        red_box |= cv::Rect(x, y, 1, 1);
+      } else {
+        ++wrong;
+      }
+    }
+  EXPECT_EQ(wrong, 0);  // never on the wrong side, and only the palette's pure colours
+  EXPECT_GT(blue_in, 200);
+  EXPECT_GT(red_in, 200);
+  // Along each region's long axis, most of its length.
+  EXPECT_GT(blue_box.height, 100);
+  EXPECT_GT(red_box.height, 70);
+  // The old stroke stays where the new ones leave it.
+  EXPECT_EQ(strokes.at<cv::Vec3b>(120, 200), cv::Vec3b(255, 0, 0));
+  // At most max_strokes, the largest region first.
+  cv::Mat one = cv::Mat::zeros(truth.size(), CV_8UC3);
+  const CorrectionStats st1 = correctionStrokes(ours, truth, one, 1, 150);
+  EXPECT_EQ(st1.blue, 1u);
+  EXPECT_EQ(st1.red, 0u);
+  cv::Mat small = cv::Mat::zeros(10, 10, CV_8UC3);
+  EXPECT_THROW(correctionStrokes(ours, truth, small, 1, 150), Error);
 }
 
 }  // namespace
