@@ -32,10 +32,13 @@ target_include_directories(hairgraph_oiio PRIVATE ${OpenCV_INCLUDE_DIRS})
 set_target_properties(hairgraph_oiio PROPERTIES CXX_VISIBILITY_PRESET hidden
                                                 VISIBILITY_INLINES_HIDDEN ON)
 
+# OpenEXR's core C library (readOrientMap's scanline read); OpenVDB's FindOpenEXR module,
+# which find_package uses here, defines no target for it.
+find_library(HAIRGRAPH_OPENEXR_CORE NAMES OpenEXRCore-3_1 OpenEXRCore REQUIRED)
 add_library(hairgraph_core SHARED ${_core_src})
 target_link_libraries(hairgraph_core PUBLIC
   hairgraph_runtime ${OpenCV_LIBS} OpenMeshCore OpenMeshTools OpenVDB::openvdb Eigen3::Eigen
-  PRIVATE xxhash PNG::PNG JPEG::JPEG OpenEXR::OpenEXR)
+  PRIVATE xxhash PNG::PNG JPEG::JPEG OpenEXR::OpenEXR ${HAIRGRAPH_OPENEXR_CORE})
 # OpenVDB stays in core's interface for nodes that use it directly (hull); core itself does
 # not reference it (the linker drops unused libraries), the module does.
 add_library(hairgraph_vdb SHARED vdb_module.cpp)

@@ -1,13 +1,17 @@
 #include "hairgraph/image.h"
 
+#include "hairgraph/fs.h"
 #include "hairgraph/node.h"
 #include "hairgraph/orient_map.h"
+#include "hairgraph/paths.h"
 #include "test_util.h"
 
 #include <OpenImageIO/imageio.h>
 #include <opencv2/imgproc.hpp>
 
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <filesystem>
 
 using namespace hairgraph;
@@ -375,4 +379,52 @@ TEST(ImageCodecs, OrientMapFilesReadBothWays) {
     EXPECT_EQ(h.angle.at<float>(2, 5), px[(2 * 17 + 5) * 2]);
     EXPECT_EQ(h.confidence.at<float>(2, 5), px[(2 * 17 + 5) * 2 + 1]);
   }
+}
+
+TEST(ImageCodecs, OrientMapFastReadIsTheLibrarysRead) {
+  // readOrientMap reads its own scanline form through OpenEXR's core API; the values are
+  // Imf::InputFile's bit for bit: every orientation map of samples/bob's truth (half floats,
+  // zip, written by OpenImageIO), our RLE files of odd sizes (the last chunk short) with odd
+  // values, and a half map of three channels. A truncated file falls back and still throws.
+  detail::TempDir d;
+  std::vector<std::string> files;
+  const std::string truth = std::string(HAIRGRAPH_SOURCE_DIR) + "/samples/bob/truth/";
+  for (int az = 0; az < 360; az += 45) {
+    char name[16];
+    std::snprintf(name, sizeof name, "%03d.orient.exr", az);
+    if (std::filesystem::exists(truth + name)) files.push_back(truth + name);
+  }
+  for (const cv::Size s :
+       {cv::Size(17, 12), cv::Size(540, 720), cv::Size(1, 1), cv::Size(33, 47)}) {
+    OrientMap m;
+    m.angle.create(s, CV_32F);
+    m.confidence.create(s, CV_32F);
+    cv::randu(m.angle, 0, float(M_PI));
+    cv::randu(m.confidence, 0, 3);
+    m.confidence.at<float>(0, 0) = 1e-40f;
+    m.angle.at<float>(s.height - 1, s.width - 1) = -0.f;
+    files.push_back(d.file("ours" + std::to_string(s.width) + ".exr"));
+    writeOrientMap(files.back(), m);
+  }
+  {
+    auto out = OIIO::ImageOutput::create("exr");
+    OIIO::ImageSpec spec(19, 23, 3, OIIO::TypeDesc::HALF);
+    spec.channelnames = {"angle", "confidence", "extra"};
+    spec.attribute("hairgraph:orient_map_version", 1);
+    std::vector<float> px(19 * 23 * 3);
+    for (size_t i = 0; i < px.size(); ++i) px[i] = float(i % 11) * 0.125f;
+    ASSERT_TRUE(out->open(d.file("three.exr"), spec));
+    ASSERT_TRUE(out->write_image(OIIO::TypeDesc::FLOAT, px.data()));
+    out->close();
+    files.push_back(d.file("three.exr"));
+  }
+  for (const auto& f : files) {
+    const OrientMap a = readOrientMap(f), b = detail::readOrientMapImf(f);
+    ASSERT_EQ(a.angle.size(), b.angle.size()) << f;
+    EXPECT_EQ(std::memcmp(a.angle.data, b.angle.data, a.angle.total() * 4), 0) << f;
+    EXPECT_EQ(std::memcmp(a.confidence.data, b.confidence.data, a.confidence.total() * 4), 0) << f;
+  }
+  const std::string bytes = readFile(files.back());
+  writeFileAtomic(d.file("cut.exr"), bytes.substr(0, bytes.size() * 2 / 3));
+  EXPECT_THROW(readOrientMap(d.file("cut.exr")), Error);
 }

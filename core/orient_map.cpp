@@ -11,6 +11,7 @@
 #include <OpenEXR/ImfInputFile.h>
 #include <OpenEXR/ImfIntAttribute.h>
 #include <OpenEXR/ImfOutputFile.h>
+#include <OpenEXR/openexr.h>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
@@ -21,10 +22,109 @@ namespace hairgraph {
 
 static constexpr const char* kVersionAttr = "hairgraph:orient_map_version";
 
+namespace {
+
+// The orientation maps' own form (one scanline part, "angle" and "confidence" at full
+// resolution, version 1) through OpenEXR's core C API, which unpacks each decoded line
+// into float slices with a plain copy; Imf::InputFile converts an RLE file's floats byte
+// by byte from XDR (0.31 G instructions of orient3d's eight reads). The same decoder and
+// the same values (ImageCodecs.OrientMapFastReadIsTheLibrarysRead); anything else (other
+// channels too), a damaged file included, returns false and goes through Imf::InputFile, whose
+// messages the errors keep.
+bool readOrientMapFast(const std::string& path, OrientMap& m) {
+  exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
+  init.error_handler_fn = [](exr_const_context_t, exr_result_t, const char*) {};
+  init.flags = EXR_CONTEXT_FLAG_DISABLE_CHUNK_RECONSTRUCTION;
+  exr_context_t ctx = nullptr;
+  if (exr_start_read(&ctx, path.c_str(), &init) != EXR_ERR_SUCCESS) {
+    exr_finish(&ctx);
+    return false;
+  }
+  struct Finish {
+    exr_context_t* c;
+    ~Finish() { exr_finish(c); }
+  } finish{&ctx};
+  int parts = 0;
+  exr_storage_t storage;
+  int32_t version = 0;
+  const exr_attr_chlist_t* channels = nullptr;
+  exr_attr_box2i_t dw;
+  int32_t lines = 0;
+  if (exr_get_count(ctx, &parts) != EXR_ERR_SUCCESS || parts != 1 ||
+      exr_get_storage(ctx, 0, &storage) != EXR_ERR_SUCCESS || storage != EXR_STORAGE_SCANLINE ||
+      exr_attr_get_int(ctx, 0, kVersionAttr, &version) != EXR_ERR_SUCCESS || version != 1 ||
+      exr_get_channels(ctx, 0, &channels) != EXR_ERR_SUCCESS || !channels ||
+      exr_get_data_window(ctx, 0, &dw) != EXR_ERR_SUCCESS ||
+      exr_get_scanlines_per_chunk(ctx, 0, &lines) != EXR_ERR_SUCCESS || lines <= 0)
+    return false;
+  bool angle = false, confidence = false;
+  for (int c = 0; c < channels->num_channels; ++c) {
+    const exr_attr_chlist_entry_t& e = channels->entries[c];
+    if (e.x_sampling != 1 || e.y_sampling != 1) return false;
+    const std::string name(e.name.str, size_t(e.name.length));
+    angle |= name == "angle";
+    confidence |= name == "confidence";
+  }
+  if (!angle || !confidence || channels->num_channels != 2) return false;
+  const int w = dw.max.x - dw.min.x + 1, h = dw.max.y - dw.min.y + 1;
+  if (w <= 0 || h <= 0) return false;
+  m.angle.create(h, w, CV_32F);
+  m.confidence.create(h, w, CV_32F);
+  exr_decode_pipeline_t dec = EXR_DECODE_PIPELINE_INITIALIZER;
+  bool ok = true;
+  for (int y = dw.min.y; ok && y <= dw.max.y; y += lines) {
+    exr_chunk_info_t chunk;
+    ok = exr_read_scanline_chunk_info(ctx, 0, y, &chunk) == EXR_ERR_SUCCESS;
+    if (!ok) break;
+    ok = (y == dw.min.y ? exr_decoding_initialize(ctx, 0, &chunk, &dec)
+                        : exr_decoding_update(ctx, 0, &chunk, &dec)) == EXR_ERR_SUCCESS;
+    if (!ok) break;
+    const int row = chunk.start_y - dw.min.y;
+    if (row < 0 || row + chunk.height > h) {
+      ok = false;
+      break;
+    }
+    for (int c = 0; c < dec.channel_count; ++c) {
+      exr_coding_channel_info_t& ch = dec.channels[c];
+      const std::string name(ch.channel_name);
+      cv::Mat* dst = name == "angle" ? &m.angle : name == "confidence" ? &m.confidence : nullptr;
+      ch.user_bytes_per_element = 4;
+      ch.user_data_type = EXR_PIXEL_FLOAT;
+      ch.user_pixel_stride = 4;
+      ch.user_line_stride = int32_t(4 * w);
+      if (!dst) {
+        ok = false;
+        break;
+      }
+      ch.decode_to_ptr = dst->ptr<uint8_t>(row);
+    }
+    if (y == dw.min.y) ok = exr_decoding_choose_default_routines(ctx, 0, &dec) == EXR_ERR_SUCCESS;
+    ok = ok && exr_decoding_run(ctx, 0, &dec) == EXR_ERR_SUCCESS;
+  }
+  exr_decoding_destroy(ctx, &dec);
+  return ok;
+}
+
+}  // namespace
+
 // OpenEXR directly (not OpenImageIO, which core no longer links: image_codecs.h). The file
 // form is unchanged: channels "angle" and "confidence" (float; half is read too), the int
 // attribute hairgraph:orient_map_version = 1, RLE compression.
 OrientMap readOrientMap(const std::string& path) {
+  OrientMap fast;
+  if (readOrientMapFast(path, fast)) {
+    const size_t n = fast.angle.total();
+    const float* a = fast.angle.ptr<float>();
+    const float* c = fast.confidence.ptr<float>();
+    for (size_t i = 0; i < n; ++i)
+      if (!std::isfinite(a[i]) || !std::isfinite(c[i]))
+        throw Error(path + ": orientation map holds non-finite values");
+    return fast;
+  }
+  return detail::readOrientMapImf(path);
+}
+
+OrientMap detail::readOrientMapImf(const std::string& path) {
   try {
     Imf::InputFile in(path.c_str());
     const Imf::Header& h = in.header();

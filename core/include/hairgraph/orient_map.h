@@ -19,6 +19,11 @@ struct OrientMap {
 };
 
 OrientMap readOrientMap(const std::string& path);
+namespace detail {
+/// readOrientMap through Imf::InputFile alone (readOrientMap's path for anything but its own
+/// scanline form, and the reference its faster read is tested against).
+OrientMap readOrientMapImf(const std::string& path);
+}  // namespace detail
 void writeOrientMap(const std::string& path, const OrientMap& map);
 /// Picture for people: hue = orientation, value = confidence / max_confidence
 /// (max_confidence <= 0: the map's 99th percentile). Written atomically as PNG.
