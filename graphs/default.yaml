@@ -101,7 +101,12 @@ nodes:
     # the neck and the curtain. Every true strand, F1 @5 mm / guides > 2 cm out (main
     # 6a7aeee): long 0.703 / 4 -> 0.746 / 0, wavy 0.702 / 5 -> 0.710 / 0, curly 0.216 / 2 ->
     # 0.213 / 2, harolongo 0.535 -> 0.533; short, bob and sintel unchanged.
-    params: { slide_steps: 12, slide_below: 16, theta_max: 60, depth_max_cm: 4.25 }
+    # And the fall (ours): where the depth test would end a strand clear of the head (below
+    # its lowest slice, not under it) with at least 30 hull voxels below (hair over the back
+    # and shoulders, whose hull is a solid block), the strand falls straight down to the
+    # hull's bottom instead. Long F1 @5 mm 0.745 -> 0.765, guides > 2 cm out 0 -> 0
+    # (nodes/trace/README.md, "Fall").
+    params: { slide_steps: 12, slide_below: 16, theta_max: 60, depth_max_cm: 4.25, fall_below: 30 }
   trim:
     type: trim
     inputs:

@@ -74,6 +74,10 @@ const NodeSpec& spec() {
         paramSpec("slide_below", ParamType::Float, "0", 0, 1000,
                   "depth slide: a step slides only where at least this many hull voxels lie "
                   "below it (voxels; 0 = everywhere)"),
+        paramSpec("fall_below", ParamType::Float, "0", 0, 1000,
+                  "fall: where the depth test would end a strand clear of the head (below its "
+                  "lowest slice, not under it) with at least this many hull voxels below, the "
+                  "strand falls straight down to the hull's bottom instead (voxels; 0 = off)"),
     };
     return n;
   }();
@@ -97,6 +101,7 @@ void run(NodeContext& ctx) {
   tp.slide_max_steps = static_cast<int>(p.getInt("slide_steps"));
   tp.slide_max_deg = p.getFloat("slide_max_deg");
   tp.slide_below = p.getFloat("slide_below");
+  tp.fall_below = p.getFloat("fall_below");
 
   if (tp.bend_deg > tp.theta_max_deg)
     ctx.warn(
@@ -156,13 +161,14 @@ void run(NodeContext& ctx) {
       msg, sizeof msg,
       "%zu strands, %zu points, mean length %.1f voxels, %zu stopped by score (%zu left "
       "the hull, %zu re-entered the head, %zu turned sharply, %zu lost the field), %zu by "
-      "the masks (%zu views), %zu by depth, %zu by max_length, %zu fallback, %zu roots outside the "
+      "the masks (%zu views), %zu by depth, %zu fell (%zu to the hull's bottom), %zu by "
+      "max_length, %zu fallback, %zu roots outside the "
       "hull, "
       "%.1f ms",
       st.strands, st.points, st.mean_length / field.frame().voxel, st.stopped_by_score,
       st.ended_outside_hull, st.ended_in_head, st.ended_by_turn, st.ended_without_field,
-      st.stopped_by_masks, masks.size(), st.stopped_by_depth, st.stopped_by_length, st.fallback,
-      st.roots_outside_hull, ms);
+      st.stopped_by_masks, masks.size(), st.stopped_by_depth, st.fell, st.stopped_by_fall,
+      st.stopped_by_length, st.fallback, st.roots_outside_hull, ms);
   ctx.progress(0.9, msg);
   if (st.fallback > 0)
     ctx.warn(std::to_string(st.fallback) + " of " + std::to_string(st.strands) +
@@ -175,6 +181,6 @@ void run(NodeContext& ctx) {
 }  // namespace
 
 HAIRGRAPH_NODE_ENTRY {
-  static const NodeDescriptor d{kAbiVersion, "trace", 8, &spec, &run};
+  static const NodeDescriptor d{kAbiVersion, "trace", 9, &spec, &run};
   return &d;
 }

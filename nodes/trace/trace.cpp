@@ -266,6 +266,22 @@ void OrientationField::computeDepth() {
         depth_[idx] = std::min(depth_[idx], float(run));
       }
     }
+  // Clear of the head: below the head's lowest slice, and no head above in the column.
+  clear_.assign(f.size(), 0);
+  if (head_) {
+    int lowest = f.ny;  // the lowest slice holding a head voxel
+    for (size_t idx = 0; idx < f.size(); ++idx)
+      if (head_[idx] > 0.5f) lowest = std::min(lowest, f.coords(idx).y());
+    for (int k = 0; k < f.nz; ++k)
+      for (int i = 0; i < f.nx; ++i) {
+        bool above = false;
+        for (int j = f.ny - 1; j >= 0; --j) {
+          const size_t idx = f.index(i, j, k);
+          clear_[idx] = j < lowest && !above;
+          above = above || head_[idx] > 0.5f;
+        }
+      }
+  }
   // Hull voxels below each voxel in its column, down to the first one outside the hull (the
   // head does not end the run: hair lies on it).
   below_.assign(f.size(), 0.0f);
@@ -285,6 +301,13 @@ double OrientationField::hullBelow(const Eigen::Vector3d& p_world) const {
   size_t idx;
   if (!nearestVoxel(frame_, p_world, idx)) return 0.0;
   return below_.empty() ? 0.0 : below_[idx];
+}
+
+bool OrientationField::clearOfHead(const Eigen::Vector3d& p_world) const {
+  if (depth_.empty()) throw Error("trace: clearOfHead needs OrientationField(grids, true)");
+  size_t idx;
+  if (!nearestVoxel(frame_, p_world, idx)) return false;
+  return !clear_.empty() && clear_[idx] != 0;
 }
 
 double OrientationField::depth(const Eigen::Vector3d& p_world) const {
@@ -311,7 +334,7 @@ Eigen::Vector3d bentNormal(const Eigen::Vector3d& n_in, double bend_deg) {
 TraceStop traceStrand(const OrientationField& field, const Eigen::Vector3d& p0,
                       const Eigen::Vector3d& n, const TraceParams& params,
                       std::vector<Eigen::Vector3f>& out, UncertainCause* cause,
-                      const MaskSet* masks) {
+                      const MaskSet* masks, bool* fell) {
   const double voxel = field.frame().voxel;
   const double delta = params.step * voxel;
   const double cos_max = std::cos(params.theta_max_deg * M_PI / 180.0);
@@ -336,7 +359,23 @@ TraceStop traceStrand(const OrientationField& field, const Eigen::Vector3d& p0,
   TraceStop why = TraceStop::MaxLength;
   int slides = 0;  // steps pushed back into the hair layer (depth slide)
   UncertainCause streak = UncertainCause::None;  // what began the current uncertain run
+  const Eigen::Vector3d down(0, -1, 0);
+  bool falling = false;  // the fall: straight down, the field no longer read
   for (size_t i = 0; i < max_steps; ++i) {
+    if (falling) {
+      const Eigen::Vector3d next = p + delta * down;
+      if (!field.insideHull(next) || field.insideHead(next)) {
+        why = TraceStop::Fell;
+        break;
+      }
+      if (mask_test && masks->viewsOff(next, margin) >= params.mask_views) {
+        why = TraceStop::Masks;
+        break;
+      }
+      p = next;
+      out.push_back(p.cast<float>());
+      continue;
+    }
     // Rule 1 (and the optional head test): outside => uncertain, whatever rule 4 says.
     UncertainCause now = UncertainCause::None;
     if (!field.insideHull(p)) now = UncertainCause::OutsideHull;
@@ -400,8 +439,22 @@ TraceStop traceStrand(const OrientationField& field, const Eigen::Vector3d& p0,
     }
     // Depth test: hair is a layer; a point deep inside a solid slice of the hull is not hair.
     if (depth_test && field.depth(next) > params.depth_max) {
-      why = TraceStop::Depth;
-      break;
+      // The fall: clear of the head, with the hull going on far below, the hair hangs over a
+      // body the hull cannot see; it falls straight down from p instead of ending here.
+      const Eigen::Vector3d drop = p + delta * down;
+      if (!(params.fall_below > 0 && field.clearOfHead(next) &&
+            field.hullBelow(p) >= params.fall_below && field.insideHull(drop))) {
+        why = TraceStop::Depth;
+        break;
+      }
+      falling = true;
+      if (mask_test && masks->viewsOff(drop, margin) >= params.mask_views) {
+        why = TraceStop::Masks;
+        break;
+      }
+      p = drop;
+      out.push_back(p.cast<float>());
+      continue;
     }
     p = next;
     out.push_back(p.cast<float>());
@@ -412,6 +465,7 @@ TraceStop traceStrand(const OrientationField& field, const Eigen::Vector3d& p0,
       break;
     }
   }
+  if (fell) *fell = falling;
   if (cause) *cause = why == TraceStop::Score ? streak : UncertainCause::None;
   if (!any_certain || out.size() < 2) {
     // No valid step: a short guide along the bent normal, so that the vertex has a strand.
@@ -467,10 +521,13 @@ Strands traceStrands(const OrientationField& field, const std::vector<Eigen::Vec
   std::vector<std::vector<Eigen::Vector3f>> lines(n);
   std::vector<TraceStop> why(n);
   std::vector<UncertainCause> cause(n, UncertainCause::None);
+  std::vector<unsigned char> fell(n, 0);
   const double alpha = params.smooth_alpha * field.frame().voxel;
   tbb::parallel_for(tbb::blocked_range<size_t>(0, n), [&](const tbb::blocked_range<size_t>& r) {
     for (size_t i = r.begin(); i != r.end(); ++i) {
-      why[i] = traceStrand(field, roots[i], normals[i], params, lines[i], &cause[i], masks);
+      bool f = false;
+      why[i] = traceStrand(field, roots[i], normals[i], params, lines[i], &cause[i], masks, &f);
+      fell[i] = f;
       smoothStrand(lines[i], params.smooth_iterations, alpha);
     }
   });
@@ -491,6 +548,8 @@ Strands traceStrands(const OrientationField& field, const std::vector<Eigen::Vec
       if (why[i] == TraceStop::Fallback) ++stats->fallback;
       if (why[i] == TraceStop::Masks) ++stats->stopped_by_masks;
       if (why[i] == TraceStop::Depth) ++stats->stopped_by_depth;
+      if (why[i] == TraceStop::Fell) ++stats->stopped_by_fall;
+      stats->fell += fell[i];
       if (why[i] == TraceStop::Score) {
         stats->ended_outside_hull += cause[i] == UncertainCause::OutsideHull;
         stats->ended_in_head += cause[i] == UncertainCause::Head;

@@ -41,10 +41,16 @@ struct TraceParams {
   /// Depth slide: a step slides only where at least this many hull voxels lie below its end
   /// in its column (OrientationField::hullBelow; 0 = everywhere).
   double slide_below = 0;
+  /// Fall (ours): where the depth test would end a strand at a point clear of the head (its
+  /// slice below the head's lowest voxel, no head above it in its column: not the hollow
+  /// between the neck and a curtain) with at least this many hull voxels below it, the
+  /// strand falls straight down instead (hair hanging over a body the hull cannot see),
+  /// until it would leave the hull or the mask test ends it. 0 = off.
+  double fall_below = 0;
 };
 
 /// Why a strand stopped (for statistics).
-enum class TraceStop { Score, MaxLength, Fallback, Masks, Depth };
+enum class TraceStop { Score, MaxLength, Fallback, Masks, Depth, Fell };
 /// What made the first step of a strand's last run of uncertain steps uncertain (for
 /// strands stopped by the score): rule 1 (outside the hull or the grid), re-entering the
 /// head, rules 3/4 (a turn sharper than theta_max), or no orientation at the point.
@@ -58,6 +64,8 @@ struct TraceStats {
   size_t fallback = 0;          ///< roots that got the 2-point bent-normal strand
   size_t stopped_by_masks = 0;  ///< strands that reached a point off the masks (mask test)
   size_t stopped_by_depth = 0;  ///< strands that reached a point too deep in the hull
+  size_t fell = 0;              ///< strands that fell (fall_below), whatever ended them
+  size_t stopped_by_fall = 0;   ///< strands that fell to the bottom of the hull
   size_t roots_outside_hull = 0;
   /// Strands stopped by the score, by what started their final uncertain run.
   size_t ended_outside_hull = 0, ended_in_head = 0, ended_by_turn = 0, ended_without_field = 0;
@@ -95,12 +103,17 @@ class OrientationField {
   /// Hull voxels below the nearest voxel in its column, down to the first voxel outside the
   /// hull (0 outside the grid, or without a hull). Throws Error unless built with_depth.
   double hullBelow(const Eigen::Vector3d& p_world) const;
+  /// Whether the nearest voxel is clear of the head: its horizontal slice lies below every
+  /// inside_head voxel and no inside_head voxel lies above it in its column (false outside
+  /// the grid, or without an inside_head grid). Throws Error unless built with_depth.
+  bool clearOfHead(const Eigen::Vector3d& p_world) const;
 
  private:
   void computeDepth();  // exact 2D Euclidean distance transform per slice + column runs
   GridFrame frame_;
   std::vector<float> depth_;
   std::vector<float> below_;
+  std::vector<unsigned char> clear_;  // clearOfHead per voxel
   const Eigen::Vector3f* orientation_ = nullptr;
   const float* hull_ = nullptr;
   const float* head_ = nullptr;
@@ -144,11 +157,12 @@ Eigen::Vector3d bentNormal(const Eigen::Vector3d& n, double bend_deg);
 /// (unsmoothed) polyline, root first, always at least 2 points. Returns why it stopped;
 /// `cause` (optional) receives what began the final run of uncertain steps. With `masks`
 /// and params.mask_views > 0, the strand ends before its first point (after the root) that
-/// lies more than mask_margin voxels off the hair in mask_views or more views.
+/// lies more than mask_margin voxels off the hair in mask_views or more views. `fell`
+/// (optional) receives whether the strand fell (params.fall_below).
 TraceStop traceStrand(const OrientationField& field, const Eigen::Vector3d& p0,
                       const Eigen::Vector3d& n, const TraceParams& params,
                       std::vector<Eigen::Vector3f>& out, UncertainCause* cause = nullptr,
-                      const MaskSet* masks = nullptr);
+                      const MaskSet* masks = nullptr, bool* fell = nullptr);
 
 /// Iben et al. 2013 second-order filter on edge vectors, run forward and backward (zero
 /// phase) `iterations` times, positions rebuilt from the fixed root. alpha and the mean edge

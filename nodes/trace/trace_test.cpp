@@ -416,6 +416,87 @@ TEST(TraceDepth, SlideOnlyWhereTheHullGoesOnBelow) {
   for (const auto& q : out) EXPECT_LE(fs.depth(q.cast<double>()), 5.0);
 }
 
+TEST(TraceDepth, FallCarriesAStrandDownABodyClearOfTheHead) {
+  // Long hair over the shoulders and back: a thin wall of hair (x 8..12) onto a wide solid
+  // block (y 2..20, the body the hull cannot see), the field straight down, and a head (with
+  // its neck) above the block beside the wall, a short second wall (x 26..30) under its
+  // overhang. With depth_max 5 both strands end on entering the block. With the fall the
+  // wall's strand, clear of the head, goes on straight down to the block's bottom; the one
+  // under the head (the hollow between neck and curtain) still ends there, and so does the
+  // wall's when the neck reaches down into the block (the slice holds head: beside the neck).
+  const int n = 41;
+  auto hull = [](const Vector3d& c) {
+    const bool z = c.z() >= 2 && c.z() <= 38;
+    const bool wall = c.x() >= 8 && c.x() <= 12 && c.y() > 20 && c.y() <= 38;
+    const bool wall2 = c.x() >= 26 && c.x() <= 30 && c.y() > 20 && c.y() <= 24;
+    const bool head = c.x() >= 20 && c.x() <= 34 && c.y() >= 25 && c.y() <= 36;
+    const bool block = c.x() >= 2 && c.x() <= 38 && c.y() >= 2 && c.y() <= 20;
+    return z && (wall || wall2 || head || block);
+  };
+  auto withHead = [&](double neck_bottom) {
+    GridSet g = makeGrid(
+        n, 1.0, [](const Vector3d&) { return Vector3d(0, -1, 0); }, hull);
+    auto& h = g.scalars["inside_head"];
+    h.assign(g.frame.size(), 0.f);
+    for (int k = 0; k < n; ++k)
+      for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) {
+          const Vector3d c = g.frame.center(i, j, k);
+          const bool head = c.x() >= 21 && c.x() <= 33 && c.y() >= 26 && c.y() <= 35 &&
+                            c.z() >= 15 && c.z() <= 25;
+          const bool neck = c.x() >= 22 && c.x() <= 25 && c.y() >= neck_bottom && c.y() < 26 &&
+                            c.z() >= 18 && c.z() <= 22;
+          h[g.frame.index(i, j, k)] = head || neck ? 1.f : 0.f;
+        }
+    return g;
+  };
+  const GridSet above = withHead(21), into = withHead(12);
+  const OrientationField fa(above, true), fi(into, true);
+  EXPECT_TRUE(fa.clearOfHead({10, 15, 20}));
+  EXPECT_FALSE(fa.clearOfHead({28, 15, 20}));  // under the head
+  EXPECT_FALSE(fa.clearOfHead({10, 30, 20}));  // beside the head, in its slices
+  EXPECT_FALSE(fi.clearOfHead({10, 15, 20}));  // the neck reaches this slice
+  EXPECT_TRUE(fi.clearOfHead({10, 8, 20}));    // below the neck
+  EXPECT_THROW(OrientationField(above).clearOfHead({10, 15, 20}), Error);
+
+  TraceParams p = rawParams();
+  p.bend_deg = 0;
+  p.depth_max = 5;
+  const Vector3d wall_root(10, 38, 20), under_root(28, 24, 20), normal(0, -1, 0);
+  std::vector<Vector3f> out;
+  bool fell = true;
+  EXPECT_EQ(traceStrand(fa, wall_root, normal, p, out, nullptr, nullptr, &fell), TraceStop::Depth);
+  EXPECT_GT(out.back().y(), 18);
+  EXPECT_FALSE(fell);
+  p.fall_below = 10;
+  EXPECT_EQ(traceStrand(fa, wall_root, normal, p, out, nullptr, nullptr, &fell), TraceStop::Fell);
+  EXPECT_TRUE(fell);
+  EXPECT_LT(out.back().y(), 3);  // the block's bottom (its last voxel centre y 2)
+  for (const auto& q : out) {
+    EXPECT_TRUE(fa.insideHull(q.cast<double>()));
+    EXPECT_NEAR(q.x(), 10.0, 1e-4);
+    EXPECT_NEAR(q.z(), 20.0, 1e-4);
+  }
+  // Under the head's overhang: ends on entering the block, fall or not.
+  EXPECT_EQ(traceStrand(fa, under_root, normal, p, out, nullptr, nullptr, &fell), TraceStop::Depth);
+  EXPECT_GT(out.back().y(), 18);
+  EXPECT_FALSE(fell);
+  // Beside a neck that reaches into the block: ends too.
+  EXPECT_EQ(traceStrand(fi, wall_root, normal, p, out, nullptr, nullptr, &fell), TraceStop::Depth);
+  EXPECT_GT(out.back().y(), 18);
+  // Not enough hull below: ends too (the block has 18 voxels under its top).
+  p.fall_below = 25;
+  EXPECT_EQ(traceStrand(fa, wall_root, normal, p, out, nullptr, nullptr, &fell), TraceStop::Depth);
+  EXPECT_GT(out.back().y(), 18);
+  // traceStrands counts the strands that fell.
+  p.fall_below = 10;
+  TraceStats st;
+  traceStrands(fa, {wall_root, under_root}, {normal, normal}, p, &st);
+  EXPECT_EQ(st.fell, 1u);
+  EXPECT_EQ(st.stopped_by_fall, 1u);
+  EXPECT_EQ(st.stopped_by_depth, 1u);
+}
+
 TEST(TraceMasks, StrandLeavingAKnownMaskStops) {
   // Two views (front, side) of a 100 x 100 image, nominal cameras (world = pixels, image
   // centre at the origin); hair where x < 10 in the front view and everywhere in the side
