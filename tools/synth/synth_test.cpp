@@ -347,5 +347,40 @@ TEST(Strokes, CorrectionLinesLieInTheWrongRegionsLargestFirst) {
   EXPECT_THROW(correctionStrokes(ours, truth, small, 1, 150), Error);
 }
 
+TEST(Strokes, CorrectingABadCaptureIsAClearErrorAndWritesNothingBack) {
+  const fs::path d =
+      fs::temp_directory_path() / ("hairgraph_synth_test_correct_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d / "cap");
+  cv::Mat strokes = cv::Mat::zeros(40, 30, CV_8UC3);
+  writeImage((d / "cap/000.strokes.png").string(), strokes);
+  auto message = [&](const std::string& cap, const std::string& masks, const std::string& out) {
+    try {
+      correctCapture(cap, masks, out, 2);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  // No truth/: the error names the folder.
+  EXPECT_NE(message((d / "cap").string(), (d / "masks").string(), (d / "out").string())
+                .find((d / "cap/truth").string()),
+            std::string::npos);
+  // A view without the run's mask: the error names the mask and the view.
+  cv::Mat truth = cv::Mat::zeros(40, 30, CV_8UC1);
+  truth(cv::Rect(5, 5, 10, 20)).setTo(255);
+  fs::create_directories(d / "cap/truth");
+  writeImage((d / "cap/truth/000.mask.png").string(), truth);
+  const std::string m = message((d / "cap").string(), (d / "masks").string(), (d / "out").string());
+  EXPECT_NE(m.find("000.png"), std::string::npos);
+  EXPECT_NE(m.find("view 000"), std::string::npos);
+  // --out the capture itself: refused before anything is written; the strokes are intact.
+  EXPECT_NE(message((d / "cap").string(), (d / "masks").string(), (d / "cap").string())
+                .find("must not be the capture"),
+            std::string::npos);
+  EXPECT_EQ(cv::countNonZero(readImage((d / "cap/000.strokes.png").string()).reshape(1)), 0);
+  fs::remove_all(d);
+}
+
 }  // namespace
 }  // namespace hairgraph
