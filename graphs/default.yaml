@@ -110,7 +110,12 @@ nodes:
     # and shoulders, whose hull is a solid block), the strand falls straight down to the
     # hull's bottom instead. Long F1 @5 mm 0.745 -> 0.765, guides > 2 cm out 0 -> 0
     # (nodes/trace/README.md, "Fall").
-    params: { slide_steps: 12, slide_below: 16, theta_max: 60, depth_max_cm: 4.25, fall_below: 30 }
+    # And the body test (ours): a strand ends before its first point in the body below the
+    # neck's cut (the columns whose lowest head voxel lies at most 3.5 cm above the head's
+    # lowest slice, below that voxel), which inside_head does not reach: with the truer masks
+    # of two rounds of strokes, nape tails ran into it (nodes/trace/README.md, "Body test").
+    params: { slide_steps: 12, slide_below: 16, theta_max: 60, depth_max_cm: 4.25, fall_below: 30,
+              body_cm: 3.5 }
   trim:
     type: trim
     inputs:

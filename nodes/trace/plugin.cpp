@@ -78,6 +78,12 @@ const NodeSpec& spec() {
                   "fall: where the depth test would end a strand clear of the head (below its "
                   "lowest slice, not under it) with at least this many hull voxels below, the "
                   "strand falls straight down to the hull's bottom instead (voxels; 0 = off)"),
+        paramSpec("body_cm", ParamType::Float, "0", 0, 1000,
+                  "body test (needs `pose`): a strand ends before a point below the neck, in the "
+                  "columns whose lowest head voxel lies at most this many cm above the head's "
+                  "lowest slice (0 = off)"),
+        paramSpec("body_grow", ParamType::Int, "0", 0, 100,
+                  "body test: the neck's columns grown by this many voxels within the slice"),
     };
     return n;
   }();
@@ -144,7 +150,19 @@ void run(NodeContext& ctx) {
                   tp.depth_max, grids.frame.voxel / scale);
     ctx.progress(0.1, m);
   }
-  const OrientationField field(grids, tp.depth_max > 0);
+  OrientationField field(grids, tp.depth_max > 0);
+  const double body_cm = p.getFloat("body_cm");
+  if (body_cm > 0) {
+    if (!ctx.hasInput("pose"))
+      throw Error("trace: body_cm needs the `pose` input (template cm -> world)");
+    const double rise = body_cm * readPose(ctx.input("pose")).scale / grids.frame.voxel;
+    const size_t marked = field.markBody(rise, static_cast<int>(p.getInt("body_grow")));
+    tp.body_test = true;
+    char m[160];
+    std::snprintf(m, sizeof m, "body test: %.2f cm = %.2f voxels, %zu body voxels", body_cm, rise,
+                  marked);
+    ctx.progress(0.1, m);
+  }
   TraceStats st;
   const auto t0 = std::chrono::steady_clock::now();
   const Strands strands = traceStrands(field, roots, normals, tp, &st, &masks);
@@ -161,14 +179,15 @@ void run(NodeContext& ctx) {
       msg, sizeof msg,
       "%zu strands, %zu points, mean length %.1f voxels, %zu stopped by score (%zu left "
       "the hull, %zu re-entered the head, %zu turned sharply, %zu lost the field), %zu by "
-      "the masks (%zu views), %zu by depth, %zu fell (%zu to the hull's bottom), %zu by "
+      "the masks (%zu views), %zu by depth, %zu by the body, %zu fell (%zu to the hull's "
+      "bottom), %zu by "
       "max_length, %zu fallback, %zu roots outside the "
       "hull, "
       "%.1f ms",
       st.strands, st.points, st.mean_length / field.frame().voxel, st.stopped_by_score,
       st.ended_outside_hull, st.ended_in_head, st.ended_by_turn, st.ended_without_field,
-      st.stopped_by_masks, masks.size(), st.stopped_by_depth, st.fell, st.stopped_by_fall,
-      st.stopped_by_length, st.fallback, st.roots_outside_hull, ms);
+      st.stopped_by_masks, masks.size(), st.stopped_by_depth, st.stopped_by_body, st.fell,
+      st.stopped_by_fall, st.stopped_by_length, st.fallback, st.roots_outside_hull, ms);
   ctx.progress(0.9, msg);
   if (st.fallback > 0)
     ctx.warn(std::to_string(st.fallback) + " of " + std::to_string(st.strands) +
@@ -181,6 +200,6 @@ void run(NodeContext& ctx) {
 }  // namespace
 
 HAIRGRAPH_NODE_ENTRY {
-  static const NodeDescriptor d{kAbiVersion, "trace", 9, &spec, &run};
+  static const NodeDescriptor d{kAbiVersion, "trace", 10, &spec, &run};
   return &d;
 }

@@ -310,6 +310,73 @@ bool OrientationField::clearOfHead(const Eigen::Vector3d& p_world) const {
   return !clear_.empty() && clear_[idx] != 0;
 }
 
+size_t OrientationField::markBody(double rise, int grow) {
+  const GridFrame& f = frame_;
+  body_.assign(f.size(), 0);
+  if (!head_) return 0;
+  // The lowest inside_head voxel of every column (-1: none) and of the grid.
+  std::vector<int> low(size_t(f.nx) * f.nz, -1);
+  int lowest = f.ny;
+  for (int k = 0; k < f.nz; ++k)
+    for (int i = 0; i < f.nx; ++i)
+      for (int j = 0; j < f.ny; ++j)
+        if (head_[f.index(i, j, k)] > 0.5f) {
+          low[size_t(k) * f.nx + i] = j;
+          lowest = std::min(lowest, j);
+          break;
+        }
+  if (lowest <= 0 || lowest >= f.ny) return 0;  // no head, or its cut below the grid
+  // The cut is the head mesh's only where the hull goes on below it: inside_head is marked
+  // in the hull only, so on short hair the head's lowest slice is the hull's bottom. At
+  // least half the head voxels of that slice need `rise` hull voxels under them.
+  size_t cut = 0, deep = 0;
+  for (int k = 0; k < f.nz; ++k)
+    for (int i = 0; i < f.nx; ++i) {
+      if (low[size_t(k) * f.nx + i] != lowest) continue;
+      ++cut;
+      int run = 0;
+      for (int j = lowest - 1; j >= 0 && hull_ && hull_[f.index(i, j, k)] > 0.5f; --j) ++run;
+      deep += !hull_ || run >= rise;
+    }
+  if (2 * deep < cut) return 0;
+  // The neck's columns: the body's top is their lowest head voxel.
+  std::vector<int> top(low.size(), -1);
+  for (size_t c = 0; c < low.size(); ++c)
+    if (low[c] >= 0 && low[c] <= lowest + rise) top[c] = low[c];
+  // Grown within the slice: a new column takes the lowest top of the neck columns near it.
+  std::vector<int> grown = top;
+  const int g = std::max(0, grow);
+  for (int k = 0; k < f.nz; ++k)
+    for (int i = 0; i < f.nx; ++i) {
+      const size_t c = size_t(k) * f.nx + i;
+      if (top[c] < 0) continue;
+      for (int dk = -g; dk <= g; ++dk)
+        for (int di = -g; di <= g; ++di) {
+          const int ii = i + di, kk = k + dk;
+          if (di * di + dk * dk > g * g || ii < 0 || kk < 0 || ii >= f.nx || kk >= f.nz) continue;
+          const size_t n = size_t(kk) * f.nx + ii;
+          if (top[n] >= 0) continue;  // a neck column keeps its own top
+          grown[n] = grown[n] < 0 ? top[c] : std::min(grown[n], top[c]);
+        }
+    }
+  size_t count = 0;
+  for (int k = 0; k < f.nz; ++k)
+    for (int i = 0; i < f.nx; ++i) {
+      const int t = grown[size_t(k) * f.nx + i];
+      for (int j = 0; j < t; ++j) {
+        body_[f.index(i, j, k)] = 1;
+        ++count;
+      }
+    }
+  return count;
+}
+
+bool OrientationField::inBody(const Eigen::Vector3d& p_world) const {
+  size_t idx;
+  if (body_.empty() || !nearestVoxel(frame_, p_world, idx)) return false;
+  return body_[idx] != 0;
+}
+
 double OrientationField::depth(const Eigen::Vector3d& p_world) const {
   if (depth_.empty()) throw Error("trace: the depth test needs OrientationField(grids, true)");
   size_t idx;
@@ -432,6 +499,11 @@ TraceStop traceStrand(const OrientationField& field, const Eigen::Vector3d& p0,
         if (field.depth(next) > params.depth_max) next = q;
       }
     }
+    // Body test: the body below the neck, which the head mesh does not reach, is not hair.
+    if (params.body_test && field.inBody(next)) {
+      why = TraceStop::Body;
+      break;
+    }
     // Mask test: a point seen off the hair by enough views is not hair, whatever the hull.
     if (mask_test && masks->viewsOff(next, margin) >= params.mask_views) {
       why = TraceStop::Masks;
@@ -549,6 +621,7 @@ Strands traceStrands(const OrientationField& field, const std::vector<Eigen::Vec
       if (why[i] == TraceStop::Masks) ++stats->stopped_by_masks;
       if (why[i] == TraceStop::Depth) ++stats->stopped_by_depth;
       if (why[i] == TraceStop::Fell) ++stats->stopped_by_fall;
+      if (why[i] == TraceStop::Body) ++stats->stopped_by_body;
       stats->fell += fell[i];
       if (why[i] == TraceStop::Score) {
         stats->ended_outside_hull += cause[i] == UncertainCause::OutsideHull;

@@ -47,10 +47,13 @@ struct TraceParams {
   /// strand falls straight down instead (hair hanging over a body the hull cannot see),
   /// until it would leave the hull or the mask test ends it. 0 = off.
   double fall_below = 0;
+  /// Body test (ours): a strand ends before its first point (after the root) in the body
+  /// below the neck (OrientationField::markBody); needs markBody on the field. false = off.
+  bool body_test = false;
 };
 
 /// Why a strand stopped (for statistics).
-enum class TraceStop { Score, MaxLength, Fallback, Masks, Depth, Fell };
+enum class TraceStop { Score, MaxLength, Fallback, Masks, Depth, Fell, Body };
 /// What made the first step of a strand's last run of uncertain steps uncertain (for
 /// strands stopped by the score): rule 1 (outside the hull or the grid), re-entering the
 /// head, rules 3/4 (a turn sharper than theta_max), or no orientation at the point.
@@ -66,6 +69,7 @@ struct TraceStats {
   size_t stopped_by_depth = 0;  ///< strands that reached a point too deep in the hull
   size_t fell = 0;              ///< strands that fell (fall_below), whatever ended them
   size_t stopped_by_fall = 0;   ///< strands that fell to the bottom of the hull
+  size_t stopped_by_body = 0;   ///< strands that reached the body below the neck (body test)
   size_t roots_outside_hull = 0;
   /// Strands stopped by the score, by what started their final uncertain run.
   size_t ended_outside_hull = 0, ended_in_head = 0, ended_by_turn = 0, ended_without_field = 0;
@@ -107,6 +111,18 @@ class OrientationField {
   /// inside_head voxel and no inside_head voxel lies above it in its column (false outside
   /// the grid, or without an inside_head grid). Throws Error unless built with_depth.
   bool clearOfHead(const Eigen::Vector3d& p_world) const;
+  /// Marks the body below the neck (the body test). The head mesh ends at the neck and its
+  /// inside (diffuse's inside_head) ends a little above that cut, but the body goes on: the
+  /// columns whose lowest inside_head voxel lies at most `rise` voxels above the lowest
+  /// inside_head slice of the grid (the neck's, not the jaw's or the skull's overhang, which
+  /// end higher), grown by `grow` voxels within the slice, are body below that voxel.
+  /// Nothing is marked without an inside_head grid, when the lowest head slice is the grid's
+  /// bottom, or when fewer than half of that slice's head voxels have `rise` hull voxels
+  /// under them (inside_head lies in the hull: there the slice is the hull's bottom, as on
+  /// short hair, not the head mesh's cut). Returns the number of body voxels.
+  size_t markBody(double rise, int grow);
+  /// Whether the nearest voxel is body (markBody; false before it, or outside the grid).
+  bool inBody(const Eigen::Vector3d& p_world) const;
 
  private:
   void computeDepth();  // exact 2D Euclidean distance transform per slice + column runs
@@ -114,6 +130,7 @@ class OrientationField {
   std::vector<float> depth_;
   std::vector<float> below_;
   std::vector<unsigned char> clear_;  // clearOfHead per voxel
+  std::vector<unsigned char> body_;   // inBody per voxel (markBody)
   const Eigen::Vector3f* orientation_ = nullptr;
   const float* hull_ = nullptr;
   const float* head_ = nullptr;

@@ -497,6 +497,89 @@ TEST(TraceDepth, FallCarriesAStrandDownABodyClearOfTheHead) {
   EXPECT_EQ(st.stopped_by_depth, 1u);
 }
 
+TEST(TraceBody, StrandEndsWhereItRunsUnderTheNecksCut) {
+  // The head mesh ends at the neck (inside_head: a skull, x 4..15, y 32..39, on a neck, x
+  // 4..7, z 8..11, down to y 20), the body below it is not in inside_head, and the hull is
+  // one solid block (the slices that cameras on a circle see as solid). The field runs down
+  // and toward -x (1 across for 2 down): a strand rooted beside the neck, under the skull's
+  // overhang, at x 12, y 24, reaches the neck's columns (x <= 7.5) below the cut (y < 20),
+  // inside the body, and without the body test runs on through it. With markBody(5, 0) it
+  // ends before its first point in the neck's columns below y 20; the skull's overhang
+  // (lowest head voxel 12 above the neck's) is not body, and growing the neck's columns by
+  // 2 voxels ends the strand 2 voxels (4 down) sooner.
+  const int n = 41;
+  GridSet g = makeGrid(
+      n, 1.0, [](const Vector3d&) { return Vector3d(-1, -2, 0); },
+      [](const Vector3d& c) { return c.x() >= 1 && c.x() <= 20 && c.z() >= 1 && c.z() <= 20; });
+  auto& h = g.scalars["inside_head"];
+  h.assign(g.frame.size(), 0.f);
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) {
+        const Vector3d c = g.frame.center(i, j, k);
+        const bool skull =
+            c.x() >= 4 && c.x() <= 15 && c.y() >= 32 && c.y() <= 39 && c.z() >= 4 && c.z() <= 15;
+        const bool neck =
+            c.x() >= 4 && c.x() <= 7 && c.y() >= 20 && c.y() < 32 && c.z() >= 8 && c.z() <= 11;
+        h[g.frame.index(i, j, k)] = skull || neck ? 1.f : 0.f;
+      }
+  OrientationField f(g);
+  EXPECT_FALSE(f.inBody({6, 10, 10}));  // nothing marked yet
+  EXPECT_EQ(f.markBody(5, 0), size_t(4 * 4 * 20));
+  EXPECT_TRUE(f.inBody({6, 10, 10}));
+  EXPECT_TRUE(f.inBody({4, 0, 8}));
+  EXPECT_FALSE(f.inBody({6, 20, 10}));   // the neck itself is head
+  EXPECT_FALSE(f.inBody({12, 10, 10}));  // under the skull's overhang only
+  EXPECT_FALSE(f.inBody({6, 10, 13}));   // beside the neck
+
+  TraceParams p = rawParams();
+  p.bend_deg = 0;
+  const Vector3d root(12, 24, 10), normal = Vector3d(-1, -2, 0).normalized();
+  std::vector<Vector3f> out;
+  // Without the test the strand runs through the body to the hull's side (x 1).
+  EXPECT_EQ(traceStrand(f, root, normal, p, out), TraceStop::Score);
+  EXPECT_LT(out.back().x(), 2.5);
+  p.body_test = true;
+  EXPECT_EQ(traceStrand(f, root, normal, p, out), TraceStop::Body);
+  for (const auto& q : out) EXPECT_FALSE(f.inBody(q.cast<double>()));
+  // The last point is the last one before x 7.5 (steps of 0.75 voxel along (-1, -2) / sqrt 5).
+  EXPECT_GT(out.back().x(), 7.5);
+  EXPECT_LT(out.back().x(), 7.5 + 0.75 / std::sqrt(5.0) + 1e-6);
+  EXPECT_LT(out.back().y(), 20);
+  // A rise below the skull's 12 voxels keeps the overhang out; 12 takes it in.
+  OrientationField wide(g);
+  EXPECT_EQ(wide.markBody(12, 0), size_t(4 * 4 * 20 + (12 * 12 - 4 * 4) * 32));
+  // Grown by 2 voxels the neck's columns reach x 9: the strand ends there.
+  OrientationField grown(g);
+  grown.markBody(5, 2);
+  EXPECT_TRUE(grown.inBody({9, 10, 10}));
+  EXPECT_EQ(traceStrand(grown, root, normal, p, out), TraceStop::Body);
+  EXPECT_GT(out.back().x(), 9.5);
+  EXPECT_LT(out.back().x(), 9.5 + 0.75 / std::sqrt(5.0) + 1e-6);
+  // No inside_head grid, or the head's lowest slice the grid's bottom: nothing is body.
+  GridSet cut = g;
+  cut.scalars["inside_head"].assign(g.frame.size(), 0.f);
+  for (int j = 0; j < n; ++j) cut.scalars["inside_head"][g.frame.index(5, j, 9)] = 1.f;
+  OrientationField fc(cut);
+  EXPECT_EQ(fc.markBody(5, 0), 0u);
+  // A hull that ends 3 voxels under the neck's cut (short hair): the cut is the hull's.
+  GridSet shallow = g;
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < 17; ++j)
+      for (int i = 0; i < n; ++i) shallow.scalars["hull"][g.frame.index(i, j, k)] = 0.f;
+  OrientationField fs(shallow);
+  EXPECT_EQ(fs.markBody(5, 0), 0u);
+  EXPECT_EQ(fs.markBody(3, 0), size_t(4 * 4 * 20));
+  GridSet none = g;
+  none.scalars.erase("inside_head");
+  OrientationField fn(none);
+  EXPECT_EQ(fn.markBody(5, 0), 0u);
+  // traceStrands counts them.
+  TraceStats st;
+  traceStrands(f, {root}, {normal}, p, &st);
+  EXPECT_EQ(st.stopped_by_body, 1u);
+}
+
 TEST(TraceMasks, StrandLeavingAKnownMaskStops) {
   // Two views (front, side) of a 100 x 100 image, nominal cameras (world = pixels, image
   // centre at the origin); hair where x < 10 in the front view and everywhere in the side
