@@ -78,13 +78,20 @@ nodes:
       grid: orient3d.grid
       growth: pose.growth
       head: pose.head
+  # The posed head rasterised into every view for trace's mask test: it takes no mask, so
+  # a rerun after one view's strokes changed keeps it cached (nodes/headdepth/README.md).
+  headdepth:
+    type: headdepth
+    inputs:
+      head: pose.head
+      images: segment.photo
   trace:
     type: trace
     inputs:
       grid: diffuse.grid
       growth: pose.growth
       masks: segment.mask
-      head: pose.head
+      head_depth: headdepth.depth
   trim:
     type: trim
     inputs:

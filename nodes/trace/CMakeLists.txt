@@ -1,5 +1,5 @@
 hairgraph_add_node(NAME trace
-                   SOURCES trace.cpp trace_picture.cpp
+                   SOURCES trace.cpp trace_picture.cpp head_depth.cpp
                    PLUGIN plugin.cpp
                    TESTS trace_test.cpp trace_quality_test.cpp plugin_test.cpp plugin.cpp)
 

@@ -4,6 +4,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 
@@ -15,6 +16,7 @@
 #include "hairgraph/spec.h"
 #include "hairgraph/strands.h"
 #include "hairgraph/views.h"
+#include "head_depth.h"
 #include "trace.h"
 #include "trace_picture.h"
 
@@ -37,6 +39,9 @@ const NodeSpec& spec() {
         optionalInput("head", port::kMesh,
                       "posed head (world frame): for the mask test, views that see a point "
                       "through the head say nothing about it"),
+        optionalInput("head_depth", kHeadDepthPort,
+                      "the posed head's depth buffer in every view (the headdepth node): "
+                      "replaces rasterising `head` here, the same buffers"),
         optionalInput("pose", port::kPose, "head pose (template cm -> world), for depth_max_cm")};
     n.outputs = {outputPort("strands", port::kStrands,
                             "one strand per growth-mesh vertex, root first, world frame", ".hgs")};
@@ -84,6 +89,29 @@ const NodeSpec& spec() {
   return s;
 }
 
+/// Each mask view's head depth buffer from headdepth's file, made for the same camera.
+std::vector<cv::Mat> headDepthsFor(const std::string& path,
+                                   const std::vector<std::pair<Camera, cv::Mat>>& views) {
+  const std::vector<HeadDepthView> made = readHeadDepths(path);
+  std::vector<cv::Mat> out;
+  for (const auto& [camera, mask] : views) {
+    auto it = std::find_if(made.begin(), made.end(),
+                           [&](const HeadDepthView& h) { return h.camera.view == camera.view; });
+    if (it == made.end())
+      throw Error("trace: head depth file " + path + " has no view " + camera.view +
+                  " (headdepth and trace must see the same views)");
+    if (!sameCamera(it->camera, camera))
+      throw Error(
+          "trace: head depth file " + path + " was made for another camera of view " + camera.view +
+          " (" + std::to_string(it->camera.width) + "x" + std::to_string(it->camera.height) +
+          ", scale " + std::to_string(it->camera.scale) + ") than the mask's (" +
+          std::to_string(camera.width) + "x" + std::to_string(camera.height) + ", scale " +
+          std::to_string(camera.scale) + "): connect the same cameras to headdepth and trace");
+    out.push_back(it->depth);
+  }
+  return out;
+}
+
 void run(NodeContext& ctx) {
   const Params& p = ctx.params();
   TraceParams tp;
@@ -118,13 +146,17 @@ void run(NodeContext& ctx) {
                          if (mesh.n_vertices() == 0)
                            throw Error(ctx.input("growth") + ": growth mesh has no vertices");
                          if (tp.mask_views > 0 && ctx.hasInput("masks")) {
-                           TriMesh head;
-                           if (ctx.hasInput("head")) head = readMesh(ctx.input("head"));
-                           const bool with_head = head.n_faces() > 0;
                            std::vector<std::pair<Camera, cv::Mat>> views;
                            for (const ViewMask& v : readViewMasks(ctx, "trace"))
                              views.emplace_back(v.camera, v.mask);
-                           masks.addAll(views, with_head ? &head : nullptr);
+                           if (ctx.hasInput("head_depth")) {
+                             masks.addAll(views, headDepthsFor(ctx.input("head_depth"), views));
+                           } else {
+                             TriMesh head;
+                             if (ctx.hasInput("head")) head = readMesh(ctx.input("head"));
+                             const bool with_head = head.n_faces() > 0;
+                             masks.addAll(views, with_head ? &head : nullptr);
+                           }
                          }
                        });
   std::vector<Eigen::Vector3d> roots, normals;

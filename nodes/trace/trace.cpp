@@ -13,6 +13,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "hairgraph/node.h"
+#include "head_depth.h"
 
 namespace hairgraph {
 
@@ -90,18 +91,32 @@ bool OrientationField::insideHead(const Eigen::Vector3d& p_world) const {
 }
 
 void MaskSet::add(const Camera& camera, const cv::Mat& mask, const TriMesh* head) {
-  views_.push_back(makeView(camera, mask, head));
+  views_.push_back(makeView(camera, mask, head, nullptr));
 }
 
 void MaskSet::addAll(const std::vector<std::pair<Camera, cv::Mat>>& views, const TriMesh* head) {
   // Each view rasterises the whole head (52 k triangles): independent work.
   std::vector<View> made(views.size());
-  tbb::parallel_for(size_t(0), views.size(),
-                    [&](size_t i) { made[i] = makeView(views[i].first, views[i].second, head); });
+  tbb::parallel_for(size_t(0), views.size(), [&](size_t i) {
+    made[i] = makeView(views[i].first, views[i].second, head, nullptr);
+  });
   for (View& v : made) views_.push_back(std::move(v));
 }
 
-MaskSet::View MaskSet::makeView(const Camera& camera, const cv::Mat& mask, const TriMesh* head) {
+void MaskSet::addAll(const std::vector<std::pair<Camera, cv::Mat>>& views,
+                     const std::vector<cv::Mat>& head_depths) {
+  if (head_depths.size() != views.size())
+    throw Error("trace: " + std::to_string(head_depths.size()) + " head depth buffers for " +
+                std::to_string(views.size()) + " masks");
+  std::vector<View> made(views.size());
+  tbb::parallel_for(size_t(0), views.size(), [&](size_t i) {
+    made[i] = makeView(views[i].first, views[i].second, nullptr, &head_depths[i]);
+  });
+  for (View& v : made) views_.push_back(std::move(v));
+}
+
+MaskSet::View MaskSet::makeView(const Camera& camera, const cv::Mat& mask, const TriMesh* head,
+                                const cv::Mat* head_depth) {
   if (mask.empty() || mask.type() != CV_8UC1)
     throw Error("trace: a mask must be 8-bit, one channel");
   View v;
@@ -113,59 +128,17 @@ MaskSet::View MaskSet::makeView(const Camera& camera, const cv::Mat& mask, const
     v.dist = cv::Mat(mask.size(), CV_32F, cv::Scalar(std::numeric_limits<float>::infinity()));
   else
     cv::distanceTransform(not_hair, v.dist, cv::DIST_L2, cv::DIST_MASK_PRECISE, CV_32F);
-  if (head && head->n_faces() > 0) {
-    // The view's basis from the projection itself (so tilted cameras work too).
-    const Eigen::Vector2d o = camera.project(Eigen::Vector3d::Zero());
-    Eigen::Vector3d r, u;
-    for (int i = 0; i < 3; ++i) {
-      const Eigen::Vector2d e = camera.project(Eigen::Vector3d::Unit(i)) - o;
-      r[i] = e.x() / camera.scale;
-      u[i] = -e.y() / camera.scale;
-    }
-    v.toward = r.cross(u).normalized();
-    // Depth buffer of the head: the largest depth (nearest the camera) at each pixel centre.
-    v.head_depth =
-        cv::Mat(mask.size(), CV_32F, cv::Scalar(-std::numeric_limits<float>::infinity()));
-    // Every vertex projected once (a vertex is shared by about six triangles).
-    std::vector<Eigen::Vector2d> proj(head->n_vertices());
-    std::vector<double> depth(head->n_vertices());
-    for (auto vh : head->vertices()) {
-      const auto& m = head->point(vh);
-      const Eigen::Vector3d w(m[0], m[1], m[2]);
-      proj[size_t(vh.idx())] = camera.project(w);
-      depth[size_t(vh.idx())] = w.dot(v.toward);
-    }
-    for (auto fh : head->faces()) {
-      Eigen::Vector2d q[3];
-      double z[3];
-      int c = 0;
-      for (auto vh : head->fv_range(fh)) {
-        if (c == 3) break;
-        q[c] = proj[size_t(vh.idx())];
-        z[c++] = depth[size_t(vh.idx())];
-      }
-      if (c < 3) continue;
-      const double area =
-          (q[1] - q[0]).x() * (q[2] - q[0]).y() - (q[1] - q[0]).y() * (q[2] - q[0]).x();
-      if (std::abs(area) < 1e-12) continue;
-      const int c0 = std::max(0, int(std::floor(std::min({q[0].x(), q[1].x(), q[2].x()}))));
-      const int c1 =
-          std::min(mask.cols - 1, int(std::floor(std::max({q[0].x(), q[1].x(), q[2].x()}))));
-      const int r0 = std::max(0, int(std::floor(std::min({q[0].y(), q[1].y(), q[2].y()}))));
-      const int r1 =
-          std::min(mask.rows - 1, int(std::floor(std::max({q[0].y(), q[1].y(), q[2].y()}))));
-      for (int row = r0; row <= r1; ++row)
-        for (int col = c0; col <= c1; ++col) {
-          const Eigen::Vector2d pc(col + 0.5, row + 0.5);
-          auto edge = [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-            return ((b - a).x() * (pc - a).y() - (b - a).y() * (pc - a).x()) / area;
-          };
-          const double w0 = edge(q[1], q[2]), w1 = edge(q[2], q[0]), w2 = edge(q[0], q[1]);
-          if (w0 < -1e-9 || w1 < -1e-9 || w2 < -1e-9) continue;
-          float& d = v.head_depth.at<float>(row, col);
-          d = std::max(d, float(w0 * z[0] + w1 * z[1] + w2 * z[2]));
-        }
-    }
+  if (head_depth && !head_depth->empty()) {
+    if (head_depth->size() != mask.size() || head_depth->type() != CV_32F)
+      throw Error("trace: view " + camera.view +
+                  ": the head depth buffer is not of the mask's size");
+    v.toward = viewToward(camera);
+    v.head_depth = *head_depth;
+  } else if (head && head->n_faces() > 0) {
+    // Depth buffer of the head (head_depth.h): the largest depth (nearest the camera) at
+    // each pixel centre.
+    v.toward = viewToward(camera);
+    v.head_depth = headDepthBuffer(camera, *head, mask.size());
   }
   return v;
 }

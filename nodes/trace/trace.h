@@ -132,6 +132,10 @@ class MaskSet {
   void add(const Camera& camera, const cv::Mat& mask, const TriMesh* head = nullptr);
   /// add() for every (camera, mask) pair, the views built in parallel, kept in this order.
   void addAll(const std::vector<std::pair<Camera, cv::Mat>>& views, const TriMesh* head = nullptr);
+  /// addAll() with each view's head depth buffer made already (head_depth.h; an empty Mat:
+  /// none), `head_depths[i]` for `views[i]`: the same views as rasterising the head here.
+  void addAll(const std::vector<std::pair<Camera, cv::Mat>>& views,
+              const std::vector<cv::Mat>& head_depths);
   size_t size() const { return views_.size(); }
   bool empty() const { return views_.empty(); }
   /// Number of views in which p projects more than `margin` (world units) from the nearest
@@ -145,7 +149,8 @@ class MaskSet {
     cv::Mat head_depth;  ///< CV_32F: the head's nearest depth along `toward` (-inf: none)
     Eigen::Vector3d toward = Eigen::Vector3d::UnitZ();  ///< world direction to the camera
   };
-  static View makeView(const Camera& camera, const cv::Mat& mask, const TriMesh* head);
+  static View makeView(const Camera& camera, const cv::Mat& mask, const TriMesh* head,
+                       const cv::Mat* head_depth);
   std::vector<View> views_;
 };
 

@@ -133,6 +133,10 @@ try:
     # The .fbx (growth mesh + head) takes no strands: it stays cached.
     check("fbx" not in ran and any(n["id"] == "fbx" for n in rep["nodes"]),
           "the fbx node stayed cached")
+    # The head's depth buffers take the posed head and the photos' sizes, no mask: cached,
+    # so trace does not rasterise the head into the eight views again.
+    check("headdepth" not in ran and any(n["id"] == "headdepth" for n in rep["nodes"]),
+          "headdepth stayed cached")
     # The automatic first guess takes the photo only: 045's stays cached too.
     check("guess[045]" not in ran and any(n["id"] == "guess[045]" for n in rep["nodes"]),
           "guess[045] stayed cached")
