@@ -357,7 +357,7 @@ TEST(ImageCodecs, OrientMapFilesReadBothWays) {
     EXPECT_EQ(spec.channel_name(0), "angle");
     EXPECT_EQ(spec.channel_name(1), "confidence");
     EXPECT_EQ(spec.get_int_attribute("hairgraph:orient_map_version", 0), 1);
-    EXPECT_EQ(spec.get_string_attribute("compression"), "rle");
+    EXPECT_EQ(spec.get_string_attribute("compression"), "none");
     std::vector<float> px(12 * 17 * 2);
     ASSERT_TRUE(in->read_image(0, 0, 0, 2, OIIO::TypeDesc::FLOAT, px.data()));
     EXPECT_EQ(px[(5 * 17 + 3) * 2], m.angle.at<float>(5, 3));

@@ -109,7 +109,7 @@ bool readOrientMapFast(const std::string& path, OrientMap& m) {
 
 // OpenEXR directly (not OpenImageIO, which core no longer links: image_codecs.h). The file
 // form is unchanged: channels "angle" and "confidence" (float; half is read too), the int
-// attribute hairgraph:orient_map_version = 1, RLE compression.
+// attribute hairgraph:orient_map_version = 1, no compression (RLE before orient2d version 2).
 OrientMap readOrientMap(const std::string& path) {
   OrientMap fast;
   if (readOrientMapFast(path, fast)) {
@@ -180,9 +180,12 @@ void writeOrientMap(const std::string& path, const OrientMap& map) {
       header.channels().insert("angle", Imf::Channel(Imf::FLOAT));
       header.channels().insert("confidence", Imf::Channel(Imf::FLOAT));
       header.insert(kVersionAttr, Imf::IntAttribute(1));
-      // RLE: the map is zero outside the hair, so it packs almost as well as zip (1.20 vs
-      // 1.14 MB for a 540 x 720 view) and writes 3.5x faster (30 vs 105 ms).
-      header.compression() = Imf::RLE_COMPRESSION;
+      // Uncompressed: orient3d reads all eight maps again whenever one view's strokes
+      // change, and OpenEXR decodes RLE byte by byte (47 M instructions a 540 x 720 map,
+      // against 6 M for the plain floats: 0.37 G of orient3d's 1.78 G in that rerun), for
+      // 3.12 MB a 540 x 720 view instead of RLE's 1.1-1.2 MB (zip packs no better and writes
+      // 3.5x slower than RLE).
+      header.compression() = Imf::NO_COMPRESSION;
       Imf::OutputFile out(tmp.c_str(), header);
       const size_t xs = sizeof(float), ys = sizeof(float) * size_t(w);
       Imf::FrameBuffer fb;

@@ -93,6 +93,6 @@ void run(NodeContext& ctx) {
 }  // namespace
 
 HAIRGRAPH_NODE_ENTRY {
-  static const hairgraph::NodeDescriptor d{hairgraph::kAbiVersion, "orient2d", 1, &spec, &run};
+  static const hairgraph::NodeDescriptor d{hairgraph::kAbiVersion, "orient2d", 2, &spec, &run};
   return &d;
 }
