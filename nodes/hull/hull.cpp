@@ -25,11 +25,10 @@ struct PixelBox {
 
 PixelBox hairBox(const cv::Mat& mask) {
   PixelBox box;
-  cv::Mat hair = mask >= 128;
-  std::vector<cv::Point> pts;
-  cv::findNonZero(hair, pts);
-  if (pts.empty()) return box;
-  cv::Rect r = cv::boundingRect(pts);
+  // The box of the non-zero pixels straight from the image (no point list: 8 of these on a
+  // one-view rerun's serial chain).
+  const cv::Rect r = cv::boundingRect(mask >= 128);
+  if (r.empty()) return box;
   box.empty = false;
   box.c0 = r.x;
   box.c1 = r.x + r.width - 1;
