@@ -29,7 +29,22 @@ OrientationField::OrientationField(const GridSet& grids, bool with_depth) : fram
   auto head = grids.scalars.find("inside_head");
   if (head != grids.scalars.end() && head->second.size() == frame_.size())
     head_ = head->second.data();
+  if (head_) findHeadColumns();
   if (with_depth) computeDepth();
+}
+
+void OrientationField::findHeadColumns() {
+  const GridFrame& f = frame_;
+  head_low_.assign(size_t(f.nx) * f.nz, -1);
+  head_lowest_ = f.ny;
+  for (int k = 0; k < f.nz; ++k)
+    for (int i = 0; i < f.nx; ++i)
+      for (int j = 0; j < f.ny; ++j)
+        if (head_[f.index(i, j, k)] > 0.5f) {
+          head_low_[size_t(k) * f.nx + i] = j;
+          head_lowest_ = std::min(head_lowest_, j);
+          break;
+        }
 }
 
 bool OrientationField::orientation(const Eigen::Vector3d& p_world, Eigen::Vector3d& d) const {
@@ -239,22 +254,6 @@ void OrientationField::computeDepth() {
         depth_[idx] = std::min(depth_[idx], float(run));
       }
     }
-  // Clear of the head: below the head's lowest slice, and no head above in the column.
-  clear_.assign(f.size(), 0);
-  if (head_) {
-    int lowest = f.ny;  // the lowest slice holding a head voxel
-    for (size_t idx = 0; idx < f.size(); ++idx)
-      if (head_[idx] > 0.5f) lowest = std::min(lowest, f.coords(idx).y());
-    for (int k = 0; k < f.nz; ++k)
-      for (int i = 0; i < f.nx; ++i) {
-        bool above = false;
-        for (int j = f.ny - 1; j >= 0; --j) {
-          const size_t idx = f.index(i, j, k);
-          clear_[idx] = j < lowest && !above;
-          above = above || head_[idx] > 0.5f;
-        }
-      }
-  }
   // Hull voxels below each voxel in its column, down to the first one outside the hull (the
   // head does not end the run: hair lies on it).
   below_.assign(f.size(), 0.0f);
@@ -279,25 +278,19 @@ double OrientationField::hullBelow(const Eigen::Vector3d& p_world) const {
 bool OrientationField::clearOfHead(const Eigen::Vector3d& p_world) const {
   if (depth_.empty()) throw Error("trace: clearOfHead needs OrientationField(grids, true)");
   size_t idx;
-  if (!nearestVoxel(frame_, p_world, idx)) return false;
-  return !clear_.empty() && clear_[idx] != 0;
+  if (!hull_ || !head_ || !nearestVoxel(frame_, p_world, idx)) return false;
+  // Below the head's lowest slice every head voxel of a column lies above: clear only where
+  // the column holds no head at all.
+  const Eigen::Vector3i c = frame_.coords(idx);
+  return c.y() < head_lowest_ && head_low_[size_t(c.z()) * frame_.nx + c.x()] < 0;
 }
 
 size_t OrientationField::markBody(double rise, int grow) {
   const GridFrame& f = frame_;
   body_.assign(f.size(), 0);
   if (!head_) return 0;
-  // The lowest inside_head voxel of every column (-1: none) and of the grid.
-  std::vector<int> low(size_t(f.nx) * f.nz, -1);
-  int lowest = f.ny;
-  for (int k = 0; k < f.nz; ++k)
-    for (int i = 0; i < f.nx; ++i)
-      for (int j = 0; j < f.ny; ++j)
-        if (head_[f.index(i, j, k)] > 0.5f) {
-          low[size_t(k) * f.nx + i] = j;
-          lowest = std::min(lowest, j);
-          break;
-        }
+  const std::vector<int>& low = head_low_;
+  const int lowest = head_lowest_;
   if (lowest <= 0 || lowest >= f.ny) return 0;  // no head, or its cut below the grid
   // The cut is the head mesh's only where the hull goes on below it: inside_head is marked
   // in the hull only, so on short hair the head's lowest slice is the hull's bottom. At

@@ -125,12 +125,14 @@ class OrientationField {
   bool inBody(const Eigen::Vector3d& p_world) const;
 
  private:
-  void computeDepth();  // exact 2D Euclidean distance transform per slice + column runs
+  void computeDepth();     // exact 2D Euclidean distance transform per slice + column runs
+  void findHeadColumns();  // head_low_, head_lowest_
   GridFrame frame_;
   std::vector<float> depth_;
   std::vector<float> below_;
-  std::vector<unsigned char> clear_;  // clearOfHead per voxel
-  std::vector<unsigned char> body_;   // inBody per voxel (markBody)
+  std::vector<int> head_low_;  // each column's (k * nx + i) lowest inside_head voxel; -1: none
+  int head_lowest_ = 0;        // the grid's lowest slice holding an inside_head voxel (ny: none)
+  std::vector<unsigned char> body_;  // inBody per voxel (markBody)
   const Eigen::Vector3f* orientation_ = nullptr;
   const float* hull_ = nullptr;
   const float* head_ = nullptr;

@@ -40,6 +40,16 @@ GridSet makeGrid(int n, double h, const std::function<Vector3d(const Vector3d&)>
   return g;
 }
 
+/// The grid's inside_head from head(centre).
+void setHead(GridSet& g, const std::function<bool(const Vector3d&)>& head) {
+  auto& h = g.scalars["inside_head"];
+  h.assign(g.frame.size(), 0.f);
+  for (size_t idx = 0; idx < g.frame.size(); ++idx) {
+    const Eigen::Vector3i v = g.frame.coords(idx);
+    h[idx] = head(g.frame.center(v.x(), v.y(), v.z())) ? 1.f : 0.f;
+  }
+}
+
 TraceParams rawParams() {
   TraceParams p;
   p.smooth_iterations = 0;
@@ -436,18 +446,13 @@ TEST(TraceDepth, FallCarriesAStrandDownABodyClearOfTheHead) {
   auto withHead = [&](double neck_bottom) {
     GridSet g = makeGrid(
         n, 1.0, [](const Vector3d&) { return Vector3d(0, -1, 0); }, hull);
-    auto& h = g.scalars["inside_head"];
-    h.assign(g.frame.size(), 0.f);
-    for (int k = 0; k < n; ++k)
-      for (int j = 0; j < n; ++j)
-        for (int i = 0; i < n; ++i) {
-          const Vector3d c = g.frame.center(i, j, k);
-          const bool head = c.x() >= 21 && c.x() <= 33 && c.y() >= 26 && c.y() <= 35 &&
-                            c.z() >= 15 && c.z() <= 25;
-          const bool neck = c.x() >= 22 && c.x() <= 25 && c.y() >= neck_bottom && c.y() < 26 &&
-                            c.z() >= 18 && c.z() <= 22;
-          h[g.frame.index(i, j, k)] = head || neck ? 1.f : 0.f;
-        }
+    setHead(g, [&](const Vector3d& c) {
+      const bool head =
+          c.x() >= 21 && c.x() <= 33 && c.y() >= 26 && c.y() <= 35 && c.z() >= 15 && c.z() <= 25;
+      const bool neck = c.x() >= 22 && c.x() <= 25 && c.y() >= neck_bottom && c.y() < 26 &&
+                        c.z() >= 18 && c.z() <= 22;
+      return head || neck;
+    });
     return g;
   };
   const GridSet above = withHead(21), into = withHead(12);
@@ -511,18 +516,13 @@ TEST(TraceBody, StrandEndsWhereItRunsUnderTheNecksCut) {
   GridSet g = makeGrid(
       n, 1.0, [](const Vector3d&) { return Vector3d(-1, -2, 0); },
       [](const Vector3d& c) { return c.x() >= 1 && c.x() <= 20 && c.z() >= 1 && c.z() <= 20; });
-  auto& h = g.scalars["inside_head"];
-  h.assign(g.frame.size(), 0.f);
-  for (int k = 0; k < n; ++k)
-    for (int j = 0; j < n; ++j)
-      for (int i = 0; i < n; ++i) {
-        const Vector3d c = g.frame.center(i, j, k);
-        const bool skull =
-            c.x() >= 4 && c.x() <= 15 && c.y() >= 32 && c.y() <= 39 && c.z() >= 4 && c.z() <= 15;
-        const bool neck =
-            c.x() >= 4 && c.x() <= 7 && c.y() >= 20 && c.y() < 32 && c.z() >= 8 && c.z() <= 11;
-        h[g.frame.index(i, j, k)] = skull || neck ? 1.f : 0.f;
-      }
+  setHead(g, [](const Vector3d& c) {
+    const bool skull =
+        c.x() >= 4 && c.x() <= 15 && c.y() >= 32 && c.y() <= 39 && c.z() >= 4 && c.z() <= 15;
+    const bool neck =
+        c.x() >= 4 && c.x() <= 7 && c.y() >= 20 && c.y() < 32 && c.z() >= 8 && c.z() <= 11;
+    return skull || neck;
+  });
   OrientationField f(g);
   EXPECT_FALSE(f.inBody({6, 10, 10}));  // nothing marked yet
   EXPECT_EQ(f.markBody(5, 0), size_t(4 * 4 * 20));
