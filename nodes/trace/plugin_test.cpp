@@ -11,6 +11,9 @@
 #include "hairgraph/node_test_context.h"
 #include "hairgraph/pose.h"
 #include "hairgraph/strands.h"
+#include "head_depth.h"
+
+#include <opencv2/imgcodecs.hpp>
 
 extern "C" const hairgraph::NodeDescriptor* hairgraph_node_descriptor();
 
@@ -134,4 +137,54 @@ TEST(TracePlugin, DepthInCentimetresThroughThePoseScale) {
   EXPECT_LE(cm6.strand(12)[cm6.size(12) - 1].y(), 6.01f);
   EXPECT_GT(cm6.strand(12)[cm6.size(12) - 1].y(), 6.f - 1.5f);
   EXPECT_NE(ctx.lastMessage().find("by depth"), std::string::npos);
+}
+
+TEST(TracePlugin, BadBodyAndHeadDepthInputsAreClearErrors) {
+  const NodeDescriptor* d = hairgraph_node_descriptor();
+  const fs::path dir = fs::path(testing::TempDir()) / "trace_plugin_bad";
+  fs::remove_all(dir);
+  TestNodeContext ctx(d->spec(), dir, "trace");
+  writeDownwardBox(dir);
+  ctx.setInput("grid", (dir / "grid.vdb").string());
+  ctx.setInput("growth", (dir / "growth.obj").string());
+  ctx.setParam("depth_max", "0");
+  auto expectError = [&](const std::vector<std::string>& words) {
+    try {
+      d->run(ctx);
+      ADD_FAILURE() << "no error";
+    } catch (const Error& e) {
+      for (const auto& w : words)
+        EXPECT_NE(std::string(e.what()).find(w), std::string::npos) << e.what();
+    }
+    EXPECT_FALSE(fs::exists(ctx.output("strands")));  // nothing written on an error
+  };
+  // The body test is measured in template cm: without a pose it is an error, not a guess.
+  ctx.setParam("body_cm", "3.5");
+  expectError({"body_cm", "pose"});
+  ctx.setParam("body_cm", "0");
+
+  // A head depth file that lacks a mask's view, or was made for another camera of it.
+  const cv::Mat mask(32, 32, CV_8U, cv::Scalar(255));
+  ASSERT_TRUE(cv::imwrite((dir / "000.png").string(), mask));
+  ctx.addInput("masks", (dir / "000.png").string(), View{"000", 0});
+  const TriMesh head = writeDownwardBox(dir);  // any mesh: only the buffers' cameras matter
+  std::vector<HeadDepthView> other(1);
+  other[0].camera = Camera::nominal("045", 45, 32, 32);
+  other[0].depth = headDepthBuffer(other[0].camera, head, {32, 32});
+  const std::string wrong_view = (dir / "045only.hgd").string();
+  writeHeadDepths(wrong_view, other);
+  ctx.setInput("head_depth", wrong_view);
+  expectError({wrong_view, "000"});
+  other[0].camera = Camera::nominal("000", 0, 64, 64);
+  other[0].depth = headDepthBuffer(other[0].camera, head, {64, 64});
+  const std::string wrong_camera = (dir / "bigger.hgd").string();
+  writeHeadDepths(wrong_camera, other);
+  ctx.setInput("head_depth", wrong_camera);
+  expectError({wrong_camera, "000", "camera"});
+  // The same view and camera: it runs.
+  other[0].camera = Camera::nominal("000", 0, 32, 32);
+  other[0].depth = headDepthBuffer(other[0].camera, head, {32, 32});
+  writeHeadDepths(wrong_camera, other);
+  d->run(ctx);
+  EXPECT_EQ(readStrands(ctx.output("strands")).count(), 16u);
 }
