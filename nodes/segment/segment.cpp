@@ -54,6 +54,14 @@ constexpr float kStrandDistRatio = 2.0f;  ///< backdrop at most this much farthe
 /// Least share of smooth skin in that box for dropSkinMixes: smaller smooth patches are holes
 /// in the hair as often as skin.
 constexpr float kSkinMinShare = 0.15f;
+// Dark locks beside the mask (tuned on the synthetic captures and harolongo, see README).
+constexpr int kDarkMargin = 60;         ///< looked for this far around the mask (px)
+constexpr double kDarkQuantile = 0.25;  ///< darker than this quantile of the core's lightness
+constexpr int kDarkMinArea = 100;       ///< regions (px) under this stay
+/// A region's mean b / L (Lab) at least the core's dark pixels' median less this: shaded skin
+/// and the backdrop's mixes are less saturated than the hair's shadows.
+constexpr float kDarkRatioSlack = 0.05f;
+constexpr float kDarkMinL = 3.0f;  ///< darker pixels' b / L is noise
 /// Passes of dropSkinMixes: each reaches kStrandRadius further into a veil over the skin.
 constexpr int kSkinPasses = 3;
 
@@ -624,6 +632,90 @@ cv::Mat addStrandsOverBackdrop(const cv::Mat& bgr, const cv::Mat& mask, const St
   return out;
 }
 
+cv::Mat addDarkLocks(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues& cues) {
+  cv::Mat out = mask >= 128;
+  if (cues.backdrop.empty()) return out;
+  const cv::Rect hair = cv::boundingRect(out);
+  if (hair.empty()) return out;
+  const int m = kDarkMargin;
+  const cv::Rect roi = cv::Rect(hair.x - m, hair.y - m, hair.width + 2 * m, hair.height + 2 * m) &
+                       cv::Rect(0, 0, bgr.cols, bgr.rows);
+  cv::Mat sub = out(roi);  // a view: additions land in `out`
+  const cv::Mat lab = toLab(bgr(roi).clone());
+  // The hair's chromaticities and its lightness quantile, from the mask's core.
+  cv::Mat core;
+  cv::erode(sub, core,
+            cv::getStructuringElement(cv::MORPH_ELLIPSE,
+                                      cv::Size(2 * kCoverageCore + 1, 2 * kCoverageCore + 1)));
+  std::vector<cv::Vec3f> chroma;
+  std::vector<float> light;
+  for (int y = 0; y < sub.rows; y += 2)
+    for (int x = 0; x < sub.cols; x += 2)
+      if (core.at<uint8_t>(y, x)) {
+        const cv::Vec3f c = lab.at<cv::Vec3f>(y, x);
+        chroma.push_back({0.0f, c[1], c[2]});
+        light.push_back(c[0]);
+      }
+  if (light.size() < 200) return out;
+  const ColourModel model = fitColours(chroma, 5, 2.5f);
+  if (model.empty()) return out;
+  const size_t q = size_t(kDarkQuantile * double(light.size()));
+  std::nth_element(light.begin(), light.begin() + q, light.end());
+  const float dark = light[q];
+  // The hair's shadows are more saturated than shaded skin: b / L (Lab; shading scales both
+  // alike) of the core's dark pixels, their median.
+  std::vector<float> ratio;
+  for (int y = 0; y < sub.rows; y += 2)
+    for (int x = 0; x < sub.cols; x += 2)
+      if (core.at<uint8_t>(y, x)) {
+        const cv::Vec3f c = lab.at<cv::Vec3f>(y, x);
+        if (c[0] < dark && c[0] > kDarkMinL) ratio.push_back(c[2] / c[0]);
+      }
+  if (ratio.size() < 100) return out;
+  std::nth_element(ratio.begin(), ratio.begin() + ratio.size() / 2, ratio.end());
+  const float min_ratio = ratio[ratio.size() / 2] - kDarkRatioSlack;
+  cv::Mat cand = cv::Mat::zeros(sub.size(), CV_8U);
+  const cv::Mat backdrop = cues.backdrop(roi);
+  const cv::Mat not_hair = cues.not_hair.empty() ? cv::Mat() : cv::Mat(cues.not_hair(roi));
+  tbb::parallel_for(0, sub.rows, [&](int y) {
+    for (int x = 0; x < sub.cols; ++x) {
+      if (sub.at<uint8_t>(y, x) || backdrop.at<uint8_t>(y, x)) continue;
+      if (!not_hair.empty() && not_hair.at<uint8_t>(y, x)) continue;
+      const cv::Vec3f c = lab.at<cv::Vec3f>(y, x);
+      if (c[0] >= dark) continue;
+      if (model.distance({0.0f, c[1], c[2]}) > kColourGate) continue;
+      cand.at<uint8_t>(y, x) = 255;
+    }
+  });
+  cv::Mat touch;
+  cv::dilate(sub, touch, cv::Mat());
+  cv::Mat cc, stats, centroids;
+  const int n = cv::connectedComponentsWithStats(cand, cc, stats, centroids, 8, CV_32S);
+  std::vector<uint8_t> add(size_t(n), 0);
+  std::vector<double> sum_ratio(size_t(n), 0.0);
+  std::vector<int> n_ratio(size_t(n), 0);
+  for (int y = 0; y < sub.rows; ++y)
+    for (int x = 0; x < sub.cols; ++x) {
+      const int l = cc.at<int>(y, x);
+      if (l == 0) continue;
+      if (touch.at<uint8_t>(y, x) && stats.at<int>(l, cv::CC_STAT_AREA) >= kDarkMinArea)
+        add[size_t(l)] = 1;
+      const cv::Vec3f c = lab.at<cv::Vec3f>(y, x);
+      if (c[0] > kDarkMinL) {
+        sum_ratio[size_t(l)] += c[2] / c[0];
+        ++n_ratio[size_t(l)];
+      }
+    }
+  for (int l = 1; l < n; ++l)
+    if (add[size_t(l)] &&
+        (n_ratio[size_t(l)] == 0 || sum_ratio[size_t(l)] / n_ratio[size_t(l)] < min_ratio))
+      add[size_t(l)] = 0;
+  for (int y = 0; y < sub.rows; ++y)
+    for (int x = 0; x < sub.cols; ++x)
+      if (add[size_t(cc.at<int>(y, x))] && cc.at<int>(y, x) > 0) sub.at<uint8_t>(y, x) = 255;
+  return out;
+}
+
 Brightness parseBrightness(const std::string& name) {
   if (name == "none") return Brightness::None;
   if (name == "brighten") return Brightness::Brighten;
@@ -1164,6 +1256,10 @@ SegmentResult segmentHair(const cv::Mat& bgr, const StrokeLabels& labels,
     // skin colours count as skin: the lit hair's smooth patches inside a lock beside the face
     // served as "skin" too (harolongo 000 0.79 -> 0.75).
     mask = dropSkinMixes(bgr, mask, cues, trimap == cv::GC_FGD, res.face);
+    // A dark, smooth lock (the far side's, in a face's shadow) started as probably not hair
+    // and GrabCut's background model learnt its colour: what touches the mask with the
+    // saturation of the hair's shadows is added back.
+    mask = addDarkLocks(bgr, mask, cues);
   }
   // Specks far from the hair are GrabCut noise; hair's own holes stay.
   mask = keepLargeComponents(mask, 0.02);

@@ -138,6 +138,12 @@ cv::Mat addStrandsOverBackdrop(const cv::Mat& bgr, const cv::Mat& mask, const St
 cv::Mat dropSkinMixes(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues& cues,
                       const cv::Mat& keep, const cv::Rect& face = cv::Rect());
 
+/// Adds dark locks GrabCut lost beside the mask: connected regions off the backdrop, not
+/// under a not-hair stroke, of the hair's chromaticity (k-means of the mask core's Lab a, b,
+/// within 3 spreads) and darker than its lightness's first quartile, that touch the mask.
+/// Only adds.
+cv::Mat addDarkLocks(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues& cues);
+
 /// Whether a face can show in a view at this azimuth (degrees): within 90 deg of the front.
 bool faceMayShow(double azimuth_deg);
 

@@ -174,3 +174,29 @@ TEST(SegmentCapture, CurlyTurnedFaceUnderFrizzIsNotHair) {
   EXPECT_LT(e.extra, 0.20);
   EXPECT_GE(e.iou, 0.65);
 }
+
+// The far side's lock beside a turned face, in the face's shadow: dark and smooth, it started
+// as probably not hair and GrabCut's background model learnt its colour (curly 045 with the
+// capture's strokes: 22.1 % of the true hair missed, IoU 0.72; long 045: 8.8 %, 0.83). What
+// touches the mask, darker than the core's first lightness quartile and as saturated as the
+// hair's shadows, is added back: 9.5 % / 2.8 % missed, IoU 0.82 / 0.88.
+TEST(SegmentCapture, DarkLockBesideATurnedFaceIsHair) {
+  for (const char* style : {"curly", "long"}) {
+    const auto views = renderViews(style, {45});
+    ASSERT_EQ(views.size(), 1u);
+    const RenderedView& v = views[0];
+    const StrokeLabels labels = classifyStrokes(v.strokes, v.photo, 100);
+    ASSERT_FALSE(labels.empty()) << style;
+    SegmentOptions opt;
+    opt.view = "045";
+    const SegmentResult res = segmentHair(v.photo, labels, opt);
+    ASSERT_TRUE(res.face_found) << style;
+    const MaskErrors e = maskErrors(res.mask, v.truth);
+    std::cout << style << " 045: IoU " << e.iou << ", missed " << 100 * e.missed << " %, extra "
+              << 100 * e.extra << " % of the true hair\n";
+    const bool curly = std::string(style) == "curly";
+    EXPECT_LT(e.missed, curly ? 0.13 : 0.05) << style;
+    EXPECT_LT(e.extra, curly ? 0.13 : 0.12) << style;
+    EXPECT_GE(e.iou, curly ? 0.80 : 0.87) << style;
+  }
+}

@@ -325,6 +325,65 @@ TEST(Segment, StrandsOverTheBackdropAreAddedByTheirCoverage) {
   EXPECT_EQ(cv::countNonZero(addStrandsOverBackdrop(img, mask, cues) & thin), 0);
 }
 
+namespace {
+/// `c` in linear light scaled by `s` (shading), back to 8 bits.
+cv::Vec3b shade(const cv::Vec3b& c, double s) {
+  cv::Vec3b out;
+  for (int k = 0; k < 3; ++k)
+    out[k] = cv::saturate_cast<uint8_t>(255.0 * std::pow(s * std::pow(c[k] / 255.0, 2.2), 1 / 2.2));
+  return out;
+}
+}  // namespace
+
+// A dark lock beside the hair that GrabCut gave to the background (the far side's, in the
+// face's shadow) is added back: it touches the mask, is darker than the core's first
+// lightness quartile and has the saturation of the hair's shadows. Shaded skin as dark beside
+// it (less saturated), a dark shirt (another hue), a dark lock off the mask and the backdrop
+// stay out, and so does what the user marked not hair.
+TEST(Segment, DarkLocksBesideTheMaskAreAdded) {
+  const int W = 240, H = 200;
+  const cv::Vec3b bg = kMixBackdrop, hair = kMixHair, skin = kMixSkin, shirt(60, 30, 20);
+  cv::Mat img(H, W, CV_8UC3, cv::Scalar(bg[0], bg[1], bg[2]));
+  cv::Mat mask = cv::Mat::zeros(H, W, CV_8U), lock = mask.clone(), shaded = mask.clone(),
+          cloth = mask.clone(), apart = mask.clone();
+  cv::RNG rng(7);
+  for (int y = 20; y < 180; ++y)
+    for (int x = 80; x < 160; ++x) {  // the hair, lit to shaded
+      img.at<cv::Vec3b>(y, x) = shade(hair, rng.uniform(0.3, 1.5));
+      mask.at<uint8_t>(y, x) = 255;
+    }
+  lock(cv::Rect(50, 40, 30, 140)).setTo(255);     // left of the hair, touching it
+  shaded(cv::Rect(160, 40, 30, 140)).setTo(255);  // right of it: skin in the hair's shadow
+  cloth(cv::Rect(80, 180, 80, 20)).setTo(255);    // under it: a dark shirt
+  apart(cv::Rect(10, 40, 20, 140)).setTo(255);    // a dark lock 20 px off the mask
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      const double n = rng.uniform(0.9, 1.1);
+      if (lock.at<uint8_t>(y, x) || apart.at<uint8_t>(y, x))
+        img.at<cv::Vec3b>(y, x) = shade(hair, 0.2 * n);
+      else if (shaded.at<uint8_t>(y, x))
+        img.at<cv::Vec3b>(y, x) = shade(skin, 0.03 * n);
+      else if (cloth.at<uint8_t>(y, x))
+        img.at<cv::Vec3b>(y, x) = shade(shirt, 0.6 * n);
+    }
+  StrandCues cues;
+  cues.backdrop = ~(mask | lock | shaded | cloth | apart);
+  const cv::Mat out = addDarkLocks(img, mask, cues);
+  const double n_lock = cv::countNonZero(lock);
+  EXPECT_EQ(cv::countNonZero(out & mask), cv::countNonZero(mask));  // only adds
+  EXPECT_GT(cv::countNonZero(out & lock), 0.95 * n_lock);
+  EXPECT_EQ(cv::countNonZero(out & shaded), 0);
+  EXPECT_EQ(cv::countNonZero(out & cloth), 0);
+  EXPECT_EQ(cv::countNonZero(out & apart), 0);
+  EXPECT_EQ(cv::countNonZero(out & cues.backdrop), 0);
+  // The user's not-hair strokes win (the lock's upper half; its lower half still touches).
+  cues.not_hair = cv::Mat::zeros(H, W, CV_8U);
+  cues.not_hair(cv::Rect(50, 40, 30, 70)).setTo(255);
+  const cv::Mat stroked = addDarkLocks(img, mask, cues);
+  EXPECT_EQ(cv::countNonZero(stroked & cues.not_hair), 0);
+  EXPECT_GT(cv::countNonZero(stroked & lock & ~cues.not_hair), 0.95 * n_lock / 2);
+}
+
 // A veil of strands over the skin that GrabCut took whole: its pixels less than half hair and
 // the skin between the strands are dropped; the dense hair and strands more than half
 // covering their pixels stay, and so does what the user marked hair.
