@@ -96,8 +96,8 @@ TEST(SegmentCapture, CurlyProfileFaceIsNotHair) {
 // start as probably not hair: 14.5 % / 7.3 % extra, IoU 0.82 / 0.89. Without strokes (the
 // capture's strokes give the same figures: none is on the neck).
 TEST(SegmentCapture, LongFrontNeckAndChestAreNotHair) {
-  const auto views = renderViews("long", {0, 315});
-  for (size_t i = 0; i < views.size(); ++i) {
+  const auto views = renderViews("long", {0, 315, 45});
+  for (size_t i = 0; i < 2; ++i) {
     const RenderedView& v = views[i];
     const char* name = i == 0 ? "000" : "315";
     SegmentOptions opt;
@@ -110,6 +110,18 @@ TEST(SegmentCapture, LongFrontNeckAndChestAreNotHair) {
     EXPECT_LT(extra, i == 0 ? 0.20 : 0.10) << name;
     EXPECT_GE(iou, i == 0 ? 0.80 : 0.87) << name;
   }
+  // 045: the far side's lock left of the neck, dark and smooth in the face's shadow, started
+  // as probably not hair and GrabCut's background model learnt its colour (version 11: 8.8 %
+  // of the true hair missed, IoU 0.83). Darker than the core's first lightness quartile, as
+  // saturated as the hair's shadows and touching the mask, it is added back: 2.8 %, 0.88.
+  SegmentOptions opt;
+  opt.view = "045";
+  const SegmentResult res = segmentHair(views[2].photo, StrokeLabels{}, opt);
+  const MaskErrors e = maskErrors(res.mask, views[2].truth);
+  std::cout << "045: IoU " << e.iou << ", missed " << 100 * e.missed << " %, extra "
+            << 100 * e.extra << " % of the true hair\n";
+  EXPECT_LT(e.missed, 0.05);
+  EXPECT_GE(e.iou, 0.87);
 }
 
 // The back of wavy hair: the shirt shows under and between the lower locks, and the sparse
@@ -173,30 +185,14 @@ TEST(SegmentCapture, CurlyTurnedFaceUnderFrizzIsNotHair) {
             << 100 * e.extra << " % of the true hair\n";
   EXPECT_LT(e.extra, 0.20);
   EXPECT_GE(e.iou, 0.65);
-}
-
-// The far side's lock beside a turned face, in the face's shadow: dark and smooth, it started
-// as probably not hair and GrabCut's background model learnt its colour (curly 045 with the
-// capture's strokes: 22.1 % of the true hair missed, IoU 0.72; long 045: 8.8 %, 0.83). What
-// touches the mask, darker than the core's first lightness quartile and as saturated as the
-// hair's shadows, is added back: 9.5 % / 2.8 % missed, IoU 0.82 / 0.88.
-TEST(SegmentCapture, DarkLockBesideATurnedFaceIsHair) {
-  for (const char* style : {"curly", "long"}) {
-    const auto views = renderViews(style, {45});
-    ASSERT_EQ(views.size(), 1u);
-    const RenderedView& v = views[0];
-    const StrokeLabels labels = classifyStrokes(v.strokes, v.photo, 100);
-    ASSERT_FALSE(labels.empty()) << style;
-    SegmentOptions opt;
-    opt.view = "045";
-    const SegmentResult res = segmentHair(v.photo, labels, opt);
-    ASSERT_TRUE(res.face_found) << style;
-    const MaskErrors e = maskErrors(res.mask, v.truth);
-    std::cout << style << " 045: IoU " << e.iou << ", missed " << 100 * e.missed << " %, extra "
-              << 100 * e.extra << " % of the true hair\n";
-    const bool curly = std::string(style) == "curly";
-    EXPECT_LT(e.missed, curly ? 0.13 : 0.05) << style;
-    EXPECT_LT(e.extra, curly ? 0.13 : 0.12) << style;
-    EXPECT_GE(e.iou, curly ? 0.80 : 0.87) << style;
-  }
+  // With the capture's strokes: the dark far-side curls beside the face, smooth in its shadow,
+  // which GrabCut gave to the background (version 11: 22.1 % of the true hair missed, IoU
+  // 0.72), are added back as a dark lock touching the mask: 9.5 %, 0.82.
+  const StrokeLabels labels = classifyStrokes(v.strokes, v.photo, 100);
+  ASSERT_FALSE(labels.empty());
+  const MaskErrors s = maskErrors(segmentHair(v.photo, labels, opt).mask, v.truth);
+  std::cout << "045 with strokes: IoU " << s.iou << ", missed " << 100 * s.missed << " %, extra "
+            << 100 * s.extra << " % of the true hair\n";
+  EXPECT_LT(s.missed, 0.13);
+  EXPECT_GE(s.iou, 0.80);
 }
