@@ -89,6 +89,12 @@ const NodeSpec& spec() {
                   "lowest slice (0 = off)"),
         paramSpec("body_grow", ParamType::Int, "0", 0, 100,
                   "body test: the neck's columns grown by this many voxels within the slice"),
+        paramSpec("layer_cm", ParamType::Float, "0", 0, 1000,
+                  "layer start (needs `pose`): a root whose hull layer above it (along its normal) "
+                  "is thinner than this many template cm keeps its first layer_ahead_cm at most "
+                  "atan(thickness / layer_ahead_cm) off the scalp (0 = off, the paper's rule)"),
+        paramSpec("layer_ahead_cm", ParamType::Float, "6", 0.01, 1000,
+                  "layer start: look-ahead length, in template cm"),
     };
     return n;
   }();
@@ -180,6 +186,19 @@ void run(NodeContext& ctx) {
     char m[160];
     std::snprintf(m, sizeof m, "depth test: %.2f cm = %.2f voxels of %.3f cm", depth_cm,
                   tp.depth_max, grids.frame.voxel / scale);
+    ctx.progress(0.1, m);
+  }
+  const double layer_cm = p.getFloat("layer_cm");
+  if (layer_cm > 0) {
+    if (!ctx.hasInput("pose"))
+      throw Error("trace: layer_cm needs the `pose` input (template cm -> world)");
+    const double scale = readPose(ctx.input("pose")).scale;
+    tp.layer_thin = layer_cm * scale / grids.frame.voxel;
+    tp.layer_ahead = p.getFloat("layer_ahead_cm") * scale / grids.frame.voxel;
+    char m[160];
+    std::snprintf(m, sizeof m,
+                  "layer start: layers under %.2f cm = %.2f voxels, look-ahead %.2f voxels",
+                  layer_cm, tp.layer_thin, tp.layer_ahead);
     ctx.progress(0.1, m);
   }
   OrientationField field(grids, tp.depth_max > 0);

@@ -162,6 +162,10 @@ TEST(TracePlugin, BadBodyAndHeadDepthInputsAreClearErrors) {
   ctx.setParam("body_cm", "3.5");
   expectError({"body_cm", "pose"});
   ctx.setParam("body_cm", "0");
+  // So is the layer start.
+  ctx.setParam("layer_cm", "1.8");
+  expectError({"layer_cm", "pose"});
+  ctx.setParam("layer_cm", "0");
 
   // A head depth file that lacks a mask's view, or was made for another camera of it.
   const cv::Mat mask(32, 32, CV_8U, cv::Scalar(255));

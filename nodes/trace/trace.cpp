@@ -364,6 +364,28 @@ Eigen::Vector3d bentNormal(const Eigen::Vector3d& n_in, double bend_deg) {
       .normalized();
 }
 
+double layerAbove(const OrientationField& field, const Eigen::Vector3d& p, const Eigen::Vector3d& u,
+                  double limit) {
+  const double voxel = field.frame().voxel;
+  for (double s = 0; s < limit; s += 0.25)
+    if (!field.insideHull(p + s * voxel * u)) return s;
+  return limit;
+}
+
+namespace {
+/// d with its elevation off the plane normal to the unit n at most the angle whose sine is
+/// sin_max, its azimuth kept (that of `fallback` where d is along n).
+Eigen::Vector3d capElevation(const Eigen::Vector3d& d, const Eigen::Vector3d& n, double sin_max,
+                             const Eigen::Vector3d& fallback) {
+  const double up = d.dot(n);
+  if (up <= sin_max) return d;
+  Eigen::Vector3d t = d - up * n;
+  if (t.squaredNorm() < 1e-12) t = fallback - fallback.dot(n) * n;
+  if (t.squaredNorm() < 1e-12) return d;
+  return (std::sqrt(1 - sin_max * sin_max) * t.normalized() + sin_max * n).normalized();
+}
+}  // namespace
+
 TraceStop traceStrand(const OrientationField& field, const Eigen::Vector3d& p0,
                       const Eigen::Vector3d& n, const TraceParams& params,
                       std::vector<Eigen::Vector3f>& out, UncertainCause* cause,
@@ -386,6 +408,19 @@ TraceStop traceStrand(const OrientationField& field, const Eigen::Vector3d& p0,
 
   Eigen::Vector3d p = p0;
   Eigen::Vector3d d_prev = bent;  // d_{-1}; later: the direction of the last step taken
+  // Layer start (ours): where the hull's layer above the root is thin, d_{-1} and every step
+  // of the first layer_ahead voxels keep at most atan(thickness / layer_ahead) off the scalp,
+  // so that the strand does not climb out of the layer before the field can carry it.
+  double cap_sin = 1, cap_len = 0, walked = 0;
+  const Eigen::Vector3d nu = n.norm() > 1e-12 ? Eigen::Vector3d(n.normalized()) : bent;
+  if (params.layer_thin > 0 && params.layer_ahead > 0) {
+    const double t = layerAbove(field, p0, nu, params.layer_thin);
+    if (t > 0 && t < params.layer_thin) {
+      cap_sin = std::sin(std::atan(t / params.layer_ahead));
+      cap_len = params.layer_ahead * voxel;
+      d_prev = capElevation(bent, nu, cap_sin, bent);
+    }
+  }
   int score = max_score;
   bool any_certain = false;
   bool left_head = !field.insideHead(p0);
@@ -444,6 +479,7 @@ TraceStop traceStrand(const OrientationField& field, const Eigen::Vector3d& p0,
       dir = d_prev;
       if (streak == UncertainCause::None) streak = now;
     }
+    if (walked < cap_len) dir = capElevation(dir, nu, cap_sin, d_prev);
     Eigen::Vector3d next = p + delta * dir;
     if (depth_test && slides < params.slide_max_steps && field.depth(next) > params.depth_max) {
       // Slide: move the step's end down the depth gradient until it is back in the layer.
@@ -494,6 +530,7 @@ TraceStop traceStrand(const OrientationField& field, const Eigen::Vector3d& p0,
       out.push_back(p.cast<float>());
       continue;
     }
+    walked += (next - p).norm();
     p = next;
     out.push_back(p.cast<float>());
     d_prev = dir;

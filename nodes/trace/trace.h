@@ -50,6 +50,13 @@ struct TraceParams {
   /// Body test (ours): a strand ends before its first point (after the root) in the body
   /// below the neck (OrientationField::markBody); needs markBody on the field. false = off.
   bool body_test = false;
+  /// Layer start (ours): a root whose hull layer above it, measured along its normal, is
+  /// thinner than this many voxels leaves the scalp lower than the bent normal: for its first
+  /// layer_ahead voxels every step's elevation off the scalp (above the plane normal to n) is
+  /// at most atan(thickness / layer_ahead), the step keeping its azimuth. 0 = off (the paper's
+  /// d_{-1} everywhere).
+  double layer_thin = 0;
+  double layer_ahead = 4;  ///< look-ahead length L of the layer start, in voxels
 };
 
 /// Why a strand stopped (for statistics).
@@ -176,6 +183,12 @@ class MaskSet {
 /// The vertex normal n rotated by bend_deg about n x (0,-1,0), i.e. toward gravity.
 /// A normal parallel to Y has no bending axis and is returned unchanged.
 Eigen::Vector3d bentNormal(const Eigen::Vector3d& n, double bend_deg);
+
+/// Hull layer above p along the unit direction u, in voxels: the distance to the first point
+/// outside the hull, sampled every quarter voxel up to `limit` voxels (`limit` when the hull
+/// goes on that far; 0 when p itself is outside).
+double layerAbove(const OrientationField& field, const Eigen::Vector3d& p, const Eigen::Vector3d& u,
+                  double limit);
 
 /// Tracks one strand from root p0 with root normal n by rules 1-7; `out` receives the raw
 /// (unsmoothed) polyline, root first, always at least 2 points. Returns why it stopped;

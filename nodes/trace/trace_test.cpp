@@ -640,3 +640,59 @@ TEST(TraceMasks, ViewsSeeingThroughTheHeadSayNothing) {
   EXPECT_EQ(with_head.viewsOff({31.5, 0, 0}, 2), 1);  // beside it
   EXPECT_EQ(with_head.viewsOff({20, 40, 0}, 2), 1);   // above it
 }
+
+TEST(TraceLayer, StrandStaysInAThinLayerOverTheScalpWithTheLayerStart) {
+  // A scalp patch tilted 20 deg (downhill toward +z), the head below it and a hull layer 1.5
+  // voxels thick above it. As diffuse seeds them, the growth voxels of the root's scalp patch
+  // (within 6 voxels of it, up to 1 voxel above the scalp) hold the normal bent 45 deg toward
+  // gravity; the rest of the layer holds the hair lying downhill along the scalp. With the paper's
+  // start the strand climbs out of the layer along the bent normal within a few steps; with the
+  // layer start (layers under 3 voxels: at most atan(1.5 / 8) = 11 deg off the scalp for the first
+  // 8 voxels) it stays in the layer and runs down it to the grid's edge.
+  const double h = 1, a = 20 * M_PI / 180;
+  const Vector3d n(0, std::cos(a), std::sin(a));
+  const Vector3d o(24, 24, 10);
+  const Vector3d bent = bentNormal(n, 45);
+  const Vector3d downhill(0, -std::sin(a), std::cos(a));
+  auto above = [&](const Vector3d& c) { return (c - o).dot(n); };
+  GridSet g = makeGrid(
+      48, h,
+      [&](const Vector3d& c) { return above(c) < 1 && (c - o).norm() < 6 ? bent : downhill; },
+      [&](const Vector3d& c) { return above(c) > -6 && above(c) <= 1.5; });
+  setHead(g, [&](const Vector3d& c) { return above(c) < 0; });
+  OrientationField field(g);
+  const double t = layerAbove(field, o, n, 3);
+  EXPECT_NEAR(t, 1.5, 0.5);
+  EXPECT_EQ(layerAbove(field, o + 4 * n, n, 3), 0);  // outside the hull
+  EXPECT_EQ(layerAbove(field, o, -n, 3), 3);         // the head's side goes on
+
+  TraceParams p = rawParams();
+  std::vector<Vector3f> paper, layer;
+  traceStrand(field, o, n, p, paper);
+  p.layer_thin = 3;
+  p.layer_ahead = 8;
+  traceStrand(field, o, n, p, layer);
+  auto length = [](const std::vector<Vector3f>& s) {
+    double l = 0;
+    for (size_t k = 1; k < s.size(); ++k) l += (s[k] - s[k - 1]).norm();
+    return l;
+  };
+  EXPECT_LT(length(paper), 8);
+  EXPECT_GT(length(layer), 25);
+  // It stays in the layer: every point but the root above the scalp and within half a voxel
+  // of the layer's top (the hull's voxels cut the tilted layer raggedly).
+  for (size_t k = 1; k < layer.size(); ++k) {
+    const double s = above(layer[k].cast<double>());
+    EXPECT_GT(s, 0) << k;
+    EXPECT_LE(s, 2) << k;
+  }
+  // The first steps keep at most atan(t / 8) off the scalp.
+  const Vector3d first = (layer[1] - layer[0]).cast<double>().normalized();
+  EXPECT_LE(first.dot(n), std::sin(std::atan(t / 8)) + 1e-6);
+  // A layer as thick as layer_thin (or thicker) keeps the paper's start exactly.
+  p.layer_thin = t;
+  std::vector<Vector3f> thick;
+  traceStrand(field, o, n, p, thick);
+  ASSERT_EQ(thick.size(), paper.size());
+  for (size_t k = 0; k < thick.size(); ++k) EXPECT_EQ(thick[k], paper[k]) << k;
+}
