@@ -51,6 +51,8 @@ const NodeSpec& spec() {
                     "automatic first guess (face + silhouette) where strokes leave pixels open"),
           paramSpec("palette_threshold", ParamType::Float, "100", 1, 200,
                     "max BGR distance of a stroke pixel to its palette colour (JPEG tolerance)"),
+          boolParam("dark_locks", "false",
+                    "add dark locks GrabCut lost beside the mask (ours; truer masks, see README)"),
       }};
   return s;
 }
@@ -138,6 +140,7 @@ void run(NodeContext& ctx) {
     opt.view = view;
     opt.iterations = int(p.getInt("iterations"));
     opt.auto_guess = p.getBool("auto_guess");
+    opt.dark_locks = p.getBool("dark_locks");
     opt.find_face = !ctx.view() || faceMayShow(ctx.view()->azimuth_deg);
     ctx.progress(0.2, "GrabCut");
     // Not waiting for the Lab lattice here: GrabCut does not need it, and it is built on the
@@ -162,7 +165,7 @@ void run(NodeContext& ctx) {
   ctx.progress(1.0);
 }
 
-const NodeDescriptor kDescriptor{kAbiVersion, "segment", 12, &spec, &run};
+const NodeDescriptor kDescriptor{kAbiVersion, "segment", 11, &spec, &run};
 
 }  // namespace
 

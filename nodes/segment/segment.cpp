@@ -1259,7 +1259,7 @@ SegmentResult segmentHair(const cv::Mat& bgr, const StrokeLabels& labels,
     // A dark, smooth lock (the far side's, in a face's shadow) started as probably not hair
     // and GrabCut's background model learnt its colour: what touches the mask with the
     // saturation of the hair's shadows is added back.
-    mask = addDarkLocks(bgr, mask, cues);
+    if (options.dark_locks) mask = addDarkLocks(bgr, mask, cues);
   }
   // Specks far from the hair are GrabCut noise; hair's own holes stay.
   mask = keepLargeComponents(mask, 0.02);

@@ -67,6 +67,9 @@ struct SegmentOptions {
   /// where a frontal-face detector can only find false faces (and spends 5x its time on a
   /// 2x retry).
   bool find_face = true;
+  /// Add dark locks beside the mask (addDarkLocks; off: the masks come nearer the truth, but
+  /// long's strands lose F1 @5 mm 0.017, see README).
+  bool dark_locks = false;
 };
 
 struct SegmentResult {

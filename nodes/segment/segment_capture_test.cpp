@@ -113,9 +113,11 @@ TEST(SegmentCapture, LongFrontNeckAndChestAreNotHair) {
   // 045: the far side's lock left of the neck, dark and smooth in the face's shadow, started
   // as probably not hair and GrabCut's background model learnt its colour (version 11: 8.8 %
   // of the true hair missed, IoU 0.83). Darker than the core's first lightness quartile, as
-  // saturated as the hair's shadows and touching the mask, it is added back: 2.8 %, 0.88.
+  // saturated as the hair's shadows and touching the mask, it is added back (`dark_locks`):
+  // 2.8 %, 0.88.
   SegmentOptions opt;
   opt.view = "045";
+  opt.dark_locks = true;
   const SegmentResult res = segmentHair(views[2].photo, StrokeLabels{}, opt);
   const MaskErrors e = maskErrors(res.mask, views[2].truth);
   std::cout << "045: IoU " << e.iou << ", missed " << 100 * e.missed << " %, extra "
@@ -187,9 +189,10 @@ TEST(SegmentCapture, CurlyTurnedFaceUnderFrizzIsNotHair) {
   EXPECT_GE(e.iou, 0.65);
   // With the capture's strokes: the dark far-side curls beside the face, smooth in its shadow,
   // which GrabCut gave to the background (version 11: 22.1 % of the true hair missed, IoU
-  // 0.72), are added back as a dark lock touching the mask: 9.5 %, 0.82.
+  // 0.72), are added back as a dark lock touching the mask (`dark_locks`): 9.5 %, 0.82.
   const StrokeLabels labels = classifyStrokes(v.strokes, v.photo, 100);
   ASSERT_FALSE(labels.empty());
+  opt.dark_locks = true;
   const MaskErrors s = maskErrors(segmentHair(v.photo, labels, opt).mask, v.truth);
   std::cout << "045 with strokes: IoU " << s.iou << ", missed " << 100 * s.missed << " %, extra "
             << 100 * s.extra << " % of the true hair\n";
