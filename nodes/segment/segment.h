@@ -68,7 +68,7 @@ struct SegmentOptions {
   /// 2x retry).
   bool find_face = true;
   /// Add dark locks beside the mask (addDarkLocks; off: the masks come nearer the truth, but
-  /// long's strands lose F1 @5 mm 0.017, see README).
+  /// long's strands lose F1 @5 mm 0.024, see README).
   bool dark_locks = false;
 };
 
