@@ -48,7 +48,8 @@ struct TraceParams {
   /// until it would leave the hull or the mask test ends it. 0 = off.
   double fall_below = 0;
   /// Body test (ours): a strand ends before its first point (after the root) in the body
-  /// below the neck (OrientationField::markBody); needs markBody on the field. false = off.
+  /// below the neck (OrientationField::markBody, markBust); needs them on the field.
+  /// false = off.
   bool body_test = false;
   /// Layer start (ours): a root whose hull layer above it, measured along its normal, is
   /// thinner than this many voxels leaves the scalp lower than the bent normal: for its first
@@ -128,7 +129,17 @@ class OrientationField {
   /// under them (inside_head lies in the hull: there the slice is the hull's bottom, as on
   /// short hair, not the head mesh's cut). Returns the number of body voxels.
   size_t markBody(double rise, int grow);
-  /// Whether the nearest voxel is body (markBody; false before it, or outside the grid).
+  /// Marks the body inside the head mesh's open bottom (the bust test): a vertical line
+  /// through a column crosses a bust that is closed above and open below an odd number of
+  /// times exactly when it leaves through the open bottom, i.e. runs down inside the body;
+  /// such a column is body below its lowest crossing (the bust's surface above the torso)
+  /// and below its lowest inside_head voxel, if any (the neck's columns cross only the
+  /// skull's top: there the body starts under the head's inside, as markBody's). The body
+  /// below the bust is taken to go on straight down. Adds to markBody's voxels; returns the
+  /// number of body voxels. `head` in the world frame of the grid.
+  size_t markBust(const TriMesh& head);
+  /// Whether the nearest voxel is body (markBody, markBust; false before them, or outside
+  /// the grid).
   bool inBody(const Eigen::Vector3d& p_world) const;
 
  private:

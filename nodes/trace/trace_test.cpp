@@ -580,6 +580,90 @@ TEST(TraceBody, StrandEndsWhereItRunsUnderTheNecksCut) {
   EXPECT_EQ(st.stopped_by_body, 1u);
 }
 
+/// A box x, z in [lo, hi], y in [y0, y1] as a triangle mesh: its top and four walls, and
+/// its bottom too when `closed` (the bust is open below).
+TriMesh boxMesh(double lo, double hi, double y0, double y1, bool closed) {
+  TriMesh m;
+  TriMesh::VertexHandle v[8];
+  for (int c = 0; c < 8; ++c)
+    v[c] = m.add_vertex(TriMesh::Point((c & 1) ? hi : lo, (c & 2) ? y1 : y0, (c & 4) ? hi : lo));
+  auto quad = [&](int a, int b, int c, int d) {
+    m.add_face(v[a], v[b], v[c]);
+    m.add_face(v[a], v[c], v[d]);
+  };
+  // Counter-clockwise seen from outside.
+  quad(2, 6, 7, 3);              // top (y1)
+  quad(0, 2, 3, 1);              // z = lo
+  quad(4, 5, 7, 6);              // z = hi
+  quad(0, 4, 6, 2);              // x = lo
+  quad(1, 3, 7, 5);              // x = hi
+  if (closed) quad(0, 1, 5, 4);  // bottom (y0)
+  return m;
+}
+
+TEST(TraceBody, StrandEndsInTheBodyBelowTheBustsOpenBottom) {
+  // The head mesh is a bust open below (a box x, z 10..30, y 20..35.5 without its bottom);
+  // its inside as diffuse marks it ends at y 28 (the ray vote loses the open bottom), and
+  // the hull is one solid block down to the grid's bottom (the body the cameras cannot
+  // tell from the hair in front of and behind it). The field runs down and toward -x (1
+  // across for 2 down): a strand rooted beside the bust at x 36, y 24 passes under its
+  // open bottom (x < 30 from y 12 down) and without the test runs on through the body.
+  // markBust makes every column of the bust's footprint (one crossing: the top) body below
+  // y 28, and the strand ends before its first point there; the columns beside the bust
+  // are not body, and a closed box (two crossings per column) marks nothing.
+  const int n = 41;
+  GridSet g = makeGrid(
+      n, 1.0, [](const Vector3d&) { return Vector3d(-1, -2, 0); },
+      [](const Vector3d& c) { return c.x() >= 1 && c.x() <= 39 && c.z() >= 1 && c.z() <= 39; });
+  setHead(g, [](const Vector3d& c) {
+    return c.x() >= 10 && c.x() <= 30 && c.z() >= 10 && c.z() <= 30 && c.y() >= 28 && c.y() <= 35;
+  });
+  const TriMesh bust = boxMesh(10, 30, 20, 35.5, false);
+  OrientationField f(g);
+  // 20 x 20 columns (centres 10..29), body below their lowest head voxel (y 28).
+  EXPECT_EQ(f.markBust(bust), size_t(20 * 20 * 28));
+  EXPECT_TRUE(f.inBody({20, 10, 20}));   // under the bust
+  EXPECT_TRUE(f.inBody({20, 25, 20}));   // inside it, below diffuse's inside
+  EXPECT_FALSE(f.inBody({20, 30, 20}));  // the head
+  EXPECT_FALSE(f.inBody({34, 10, 20}));  // beside the bust
+  EXPECT_FALSE(f.inBody({20, 10, 34}));
+
+  TraceParams p = rawParams();
+  p.bend_deg = 0;
+  const Vector3d root(36, 24, 20), normal = Vector3d(-1, -2, 0).normalized();
+  std::vector<Vector3f> out;
+  // Without the test the strand runs on under the bust, through the body, to the grid's
+  // bottom.
+  EXPECT_EQ(traceStrand(f, root, normal, p, out), TraceStop::Score);
+  EXPECT_LT(out.back().x(), 26);
+  EXPECT_LT(out.back().y(), 1);
+  p.body_test = true;
+  EXPECT_EQ(traceStrand(f, root, normal, p, out), TraceStop::Body);
+  for (const auto& q : out) EXPECT_FALSE(f.inBody(q.cast<double>()));
+  // The last point is the last one before x 29.5 (the nearest voxel then is 29, in the
+  // footprint; steps of 0.75 voxel along (-1, -2) / sqrt 5), below the bust's bottom.
+  EXPECT_GT(out.back().x(), 29.5);
+  EXPECT_LT(out.back().x(), 29.5 + 0.75 / std::sqrt(5.0) + 1e-6);
+  EXPECT_LT(out.back().y(), 20);
+  // Without diffuse's inside the bust's own inside is body too, below its top (y 35.5).
+  GridSet bare = g;
+  bare.scalars.erase("inside_head");
+  OrientationField fb(bare);
+  EXPECT_EQ(fb.markBust(bust), size_t(20 * 20 * 36));
+  // A closed box: every column through it crosses it twice, nothing is body.
+  OrientationField fc(g);
+  EXPECT_EQ(fc.markBust(boxMesh(10, 30, 20, 35.5, true)), 0u);
+  EXPECT_EQ(traceStrand(fc, root, normal, p, out), TraceStop::Score);
+  EXPECT_LT(out.back().y(), 1);
+  // markBody's voxels stay, the bust's are added to them: here every head column (x, z
+  // 10..30 inclusive) is a neck column of markBody's, the bust's footprint among them.
+  OrientationField both(g);
+  EXPECT_EQ(both.markBody(5, 0), size_t(21 * 21 * 28));
+  EXPECT_EQ(both.markBust(bust), size_t(21 * 21 * 28));
+  // A second bust over x, z 0..20: its 300 columns without head are body below its top.
+  EXPECT_EQ(both.markBust(boxMesh(0, 20, 20, 35.5, false)), size_t(21 * 21 * 28 + 300 * 36));
+}
+
 TEST(TraceMasks, StrandLeavingAKnownMaskStops) {
   // Two views (front, side) of a 100 x 100 image, nominal cameras (world = pixels, image
   // centre at the origin); hair where x < 10 in the front view and everywhere in the side
