@@ -93,7 +93,6 @@ nodes:
       growth: pose.growth
       masks: segment.mask
       head_depth: headdepth.depth
-      head: pose.head  # body_bust (ours): the bust's open bottom
       pose: pose.pose  # depth_max_cm (ours) is measured in template cm
     # Two tests of ours (node defaults; nodes/trace/README.md): depth_max 10 ends tails that
     # turn into the solid core the hull gets below the head; the mask test (mask_views 2,
@@ -123,8 +122,9 @@ nodes:
     # lowest slice, below that voxel), which inside_head does not reach: with the truer masks
     # of two rounds of strokes, nape tails ran into it (nodes/trace/README.md, "Body test").
     # And the bust (ours): the head mesh is a bust open below, its inside continued straight
-    # down is body too (the columns crossing it an odd number of times, below their lowest
-    # crossing): side strands on long hair ran into the chest under the shoulders.
+    # down is body too (diffuse's below_bust: the columns crossing it an odd number of times,
+    # below their lowest crossing): side strands on long hair ran into the chest under the
+    # shoulders.
     params: { slide_steps: 12, slide_below: 16, theta_max: 60, depth_max_cm: 4.25, fall_below: 30,
               body_cm: 3.5, body_bust: true }
   trim:

@@ -51,6 +51,14 @@ std::vector<Eigen::Vector3f> meshVoxelNormals(const GridFrame& frame, const TriM
 std::vector<uint8_t> insideMesh(const GridFrame& frame, const TriMesh& mesh,
                                 const std::vector<uint8_t>& where = {}, int max_escapes = 4);
 
+/// 1 in the voxels of every column whose vertical line (nudged off the voxel centre by a
+/// fraction of a voxel, never through a vertex or along an edge) crosses the mesh an odd
+/// number of times, below its lowest crossing. A bust closed above and open below is
+/// crossed an odd number of times exactly by the lines that leave through its open bottom,
+/// i.e. run down inside the body: this is that body, taken to go on straight down (trace's
+/// bust test). Depends on the head alone, so it is made here, where the head is read anyway.
+std::vector<uint8_t> belowOpenBottom(const GridFrame& frame, const TriMesh& mesh);
+
 struct DiffuseParams {
   double tolerance = 1e-4;  ///< CG relative residual
   int max_iterations = 5000;
@@ -93,6 +101,7 @@ Eigen::Vector3f bendTowardGravity(const Eigen::Vector3f& n, double bend_deg);
 struct DiffuseResult {
   std::vector<Eigen::Vector3f> orientation;  ///< unit in the domain, zero elsewhere
   std::vector<uint8_t> known, inside_head, growth;
+  std::vector<uint8_t> below_bust;  ///< belowOpenBottom of the head
   LaplaceStats stats;
   double seconds_inside = 0, seconds_growth = 0, seconds_solve = 0, seconds_eigen = 0;
 };

@@ -192,6 +192,32 @@ TEST(Diffuse, InsideClosedAndOpenSphere) {
   }
 }
 
+TEST(Diffuse, BelowOpenBottomIsTheColumnsThroughTheHole) {
+  // A sphere of radius 10 open around its bottom pole (the hole's rim: radius 2.59 at y
+  // -9.66): a vertical line through the hole crosses the sphere once (its top), any other
+  // line twice or not at all. The columns through the hole are marked below the top's
+  // crossing, no other voxel; a closed sphere marks nothing.
+  GridFrame f = boxFrame(30, 30, 30, 1.0);
+  for (uint8_t b : belowOpenBottom(f, uvSphere(10.0, 48, 24, false))) ASSERT_EQ(b, 0);
+  const auto below = belowOpenBottom(f, uvSphere(10.0, 48, 24, true));
+  size_t marked_columns = 0, wrong = 0;
+  for (int k = 0; k < f.nz; ++k)
+    for (int i = 0; i < f.nx; ++i) {
+      const Eigen::Vector3d c = f.center(i, 0, k);
+      const double rho = std::hypot(c.x(), c.z());
+      if (rho > 2.4 && rho < 2.8) continue;  // the rim's polygon
+      const bool through = rho <= 2.4;
+      marked_columns += through && below[f.index(i, 0, k)];
+      for (int j = 0; j < f.ny; ++j) {
+        const double y = f.center(i, j, k).y(), top = std::sqrt(100 - rho * rho);
+        if (through && std::abs(y - top) < 0.5) continue;  // the top's tessellation
+        wrong += bool(below[f.index(i, j, k)]) != (through && y < top);
+      }
+    }
+  EXPECT_EQ(wrong, 0u);
+  EXPECT_EQ(marked_columns, 16u);  // centres at +-0.5, +-1.5: 4 x 4 within 2.4 of the axis
+}
+
 TEST(Diffuse, MeshVoxelsGetTriangleNormals) {
   GridFrame f = boxFrame(10, 10, 10, 1.0);
   TriMesh m;

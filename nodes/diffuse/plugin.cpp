@@ -23,15 +23,16 @@ const NodeSpec& spec() {
         "ray casts) are left out (Neumann), and the tensor D D^T is diffused from the known "
         "voxels (oriented outer voxels and growth voxels, Dirichlet) through the hull by "
         "conjugate gradients on the Laplace equation; each tensor's principal eigenvector is "
-        "the orientation. Writes hull, orientation, known, inside_head.";
+        "the orientation. Writes hull, orientation, known, inside_head and below_bust (the head "
+        "mesh's inside continued straight down below its open bottom, for trace's bust test).";
     n.inputs = {
         {"grid", port::kGrid, "the orient3d node's grid (hull, orientation)", false, false, ""},
         {"growth", port::kMesh, "growth mesh posed into the world frame (pose.growth)", false,
          false, ""},
         {"head", port::kMesh, "head mesh posed into the world frame (pose.head)", false, false,
          ""}};
-    n.outputs = {
-        {"grid", port::kGrid, "grids hull, orientation, known, inside_head", false, false, ".vdb"}};
+    n.outputs = {{"grid", port::kGrid, "grids hull, orientation, known, inside_head, below_bust",
+                  false, false, ".vdb"}};
     n.params = {
         {"tolerance",
          ParamType::Float,
@@ -158,6 +159,7 @@ void run(NodeContext& ctx) {
   out.vectors["orientation"] = r.orientation;
   out.scalars["known"] = std::vector<float>(r.known.begin(), r.known.end());
   out.scalars["inside_head"] = std::vector<float>(r.inside_head.begin(), r.inside_head.end());
+  out.scalars["below_bust"] = std::vector<float>(r.below_bust.begin(), r.below_bust.end());
   const std::string dir = ctx.pictureDir();
   std::filesystem::create_directories(dir);
   // The picture on the other core while the grid file is written (OpenVDB's writer is serial).
@@ -182,7 +184,7 @@ void run(NodeContext& ctx) {
 }  // namespace hairgraph
 
 HAIRGRAPH_NODE_ENTRY {
-  static const hairgraph::NodeDescriptor d{hairgraph::kAbiVersion, "diffuse", 4, &hairgraph::spec,
+  static const hairgraph::NodeDescriptor d{hairgraph::kAbiVersion, "diffuse", 5, &hairgraph::spec,
                                            &hairgraph::run};
   return &d;
 }

@@ -91,8 +91,8 @@ const NodeSpec& spec() {
                   "body test: the neck's columns grown by this many voxels within the slice"),
         boolParam("body_bust", "false",
                   "body test: also the head mesh's inside continued straight down below its "
-                  "open bottom (needs `head`): columns crossing the mesh an odd number of "
-                  "times, below their lowest crossing and lowest head voxel"),
+                  "open bottom (diffuse's below_bust grid: columns crossing the mesh an odd "
+                  "number of times, below their lowest crossing), below the lowest head voxel"),
         paramSpec("layer_cm", ParamType::Float, "0", 0, 1000,
                   "layer start (needs `pose`): a root whose hull layer above it (along its normal) "
                   "is thinner than this many template cm keeps its first layer_ahead_cm at most "
@@ -157,19 +157,11 @@ void run(NodeContext& ctx) {
   TriMesh mesh;
   MaskSet masks;
   const bool bust = p.getBool("body_bust");
-  if (bust && !ctx.hasInput("head"))
-    throw Error("trace: body_bust needs the `head` input (the posed head mesh, world frame)");
-  TriMesh head;
   tbb::parallel_invoke([&] { grids = readGrids(ctx.input("grid")); },
                        [&] {
                          mesh = readMesh(ctx.input("growth"));
                          if (mesh.n_vertices() == 0)
                            throw Error(ctx.input("growth") + ": growth mesh has no vertices");
-                         if (bust) {
-                           head = readMesh(ctx.input("head"));
-                           if (head.n_faces() == 0)
-                             throw Error(ctx.input("head") + ": the head mesh has no faces");
-                         }
                          if (tp.mask_views > 0 && ctx.hasInput("masks")) {
                            std::vector<std::pair<Camera, cv::Mat>> views;
                            for (const ViewMask& v : readViewMasks(ctx, "trace"))
@@ -177,7 +169,8 @@ void run(NodeContext& ctx) {
                            if (ctx.hasInput("head_depth")) {
                              masks.addAll(views, headDepthsFor(ctx.input("head_depth"), views));
                            } else {
-                             if (!bust && ctx.hasInput("head")) head = readMesh(ctx.input("head"));
+                             TriMesh head;
+                             if (ctx.hasInput("head")) head = readMesh(ctx.input("head"));
                              const bool with_head = head.n_faces() > 0;
                              masks.addAll(views, with_head ? &head : nullptr);
                            }
@@ -227,7 +220,11 @@ void run(NodeContext& ctx) {
     ctx.progress(0.1, m);
   }
   if (bust) {
-    const size_t marked = field.markBust(head);
+    if (!grids.scalars.count("below_bust"))
+      throw Error(ctx.input("grid") +
+                  ": trace: body_bust needs the grid's 'below_bust' (diffuse version 5 or later "
+                  "writes it)");
+    const size_t marked = field.markBust();
     tp.body_test = true;
     ctx.progress(0.1, "body test: the bust's open bottom, " + std::to_string(marked) +
                           " body voxels in all");

@@ -162,9 +162,9 @@ TEST(TracePlugin, BadBodyAndHeadDepthInputsAreClearErrors) {
   ctx.setParam("body_cm", "3.5");
   expectError({"body_cm", "pose"});
   ctx.setParam("body_cm", "0");
-  // The bust test reads the head mesh: without the `head` input it is an error too.
+  // The bust test reads diffuse's below_bust: a grid without it is an error too.
   ctx.setParam("body_bust", "true");
-  expectError({"body_bust", "head"});
+  expectError({"body_bust", "below_bust"});
   ctx.setParam("body_bust", "false");
   // So is the layer start.
   ctx.setParam("layer_cm", "1.8");

@@ -30,6 +30,9 @@ OrientationField::OrientationField(const GridSet& grids, bool with_depth) : fram
   if (head != grids.scalars.end() && head->second.size() == frame_.size())
     head_ = head->second.data();
   if (head_) findHeadColumns();
+  auto bust = grids.scalars.find("below_bust");
+  if (bust != grids.scalars.end() && bust->second.size() == frame_.size())
+    bust_ = bust->second.data();
   if (with_depth) computeDepth();
 }
 
@@ -337,61 +340,17 @@ size_t OrientationField::markBody(double rise, int grow) {
   return count;
 }
 
-size_t OrientationField::markBust(const TriMesh& head) {
+size_t OrientationField::markBust() {
   const GridFrame& f = frame_;
+  if (!bust_) throw Error("trace: the grid has no 'below_bust' grid (diffuse version 5 writes it)");
   if (body_.size() != f.size()) body_.assign(f.size(), 0);
-  // Every column's crossings with the mesh: their count's parity and the lowest one. The
-  // column's line is nudged off the voxel centre by a fraction of a voxel so that it never
-  // runs exactly through a vertex or along an edge shared by two triangles.
-  const size_t columns = size_t(f.nx) * f.nz;
-  std::vector<int> crossings(columns, 0);
-  std::vector<double> lowest(columns, std::numeric_limits<double>::infinity());
-  const double ox = 0.0123 * f.voxel, oz = 0.0371 * f.voxel;
-  for (auto fh : head.faces()) {
-    Eigen::Vector3d v[3];
-    int c = 0;
-    for (auto vh : head.fv_range(fh)) {
-      if (c == 3) break;
-      const auto& q = head.point(vh);
-      v[c++] = Eigen::Vector3d(q[0], q[1], q[2]);
-    }
-    if (c != 3) continue;
-    // Signed area in the x-z plane; a wall (zero area) is never crossed by a vertical line.
-    const double area = (v[1].x() - v[0].x()) * (v[2].z() - v[0].z()) -
-                        (v[2].x() - v[0].x()) * (v[1].z() - v[0].z());
-    if (!(std::abs(area) > 1e-12)) continue;
-    const double lo_x = std::min({v[0].x(), v[1].x(), v[2].x()});
-    const double hi_x = std::max({v[0].x(), v[1].x(), v[2].x()});
-    const double lo_z = std::min({v[0].z(), v[1].z(), v[2].z()});
-    const double hi_z = std::max({v[0].z(), v[1].z(), v[2].z()});
-    const int i0 = std::max(0, int(std::ceil((lo_x - ox - f.origin.x()) / f.voxel)));
-    const int i1 = std::min(f.nx - 1, int(std::floor((hi_x - ox - f.origin.x()) / f.voxel)));
-    const int k0 = std::max(0, int(std::ceil((lo_z - oz - f.origin.z()) / f.voxel)));
-    const int k1 = std::min(f.nz - 1, int(std::floor((hi_z - oz - f.origin.z()) / f.voxel)));
-    for (int k = k0; k <= k1; ++k)
-      for (int i = i0; i <= i1; ++i) {
-        const double x = f.origin.x() + i * f.voxel + ox, z = f.origin.z() + k * f.voxel + oz;
-        // Barycentric weights in the x-z plane.
-        const double w1 =
-            ((x - v[0].x()) * (v[2].z() - v[0].z()) - (v[2].x() - v[0].x()) * (z - v[0].z())) /
-            area;
-        const double w2 =
-            ((v[1].x() - v[0].x()) * (z - v[0].z()) - (x - v[0].x()) * (v[1].z() - v[0].z())) /
-            area;
-        const double w0 = 1 - w1 - w2;
-        if (w0 < 0 || w1 < 0 || w2 < 0) continue;
-        const size_t col = size_t(k) * f.nx + i;
-        ++crossings[col];
-        lowest[col] = std::min(lowest[col], w0 * v[0].y() + w1 * v[1].y() + w2 * v[2].y());
-      }
-  }
   for (int k = 0; k < f.nz; ++k)
     for (int i = 0; i < f.nx; ++i) {
-      const size_t col = size_t(k) * f.nx + i;
-      if (crossings[col] % 2 == 0) continue;  // through the head and out, or missing it
-      double top = (lowest[col] - f.origin.y()) / f.voxel;  // voxel units
-      if (!head_low_.empty() && head_low_[col] >= 0) top = std::min(top, double(head_low_[col]));
-      for (int j = 0; j < f.ny && j < top; ++j) body_[f.index(i, j, k)] = 1;
+      const int low = head_low_.empty() ? -1 : head_low_[size_t(k) * f.nx + i];
+      for (int j = 0; j < f.ny && (low < 0 || j < low); ++j) {
+        const size_t idx = f.index(i, j, k);
+        if (bust_[idx] > 0.5f) body_[idx] = 1;
+      }
     }
   size_t total = 0;
   for (unsigned char b : body_) total += b;

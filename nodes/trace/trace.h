@@ -86,7 +86,8 @@ struct TraceStats {
 };
 
 /// A read-only view of the orientation field of a GridSet: "orientation" (Vec3f, required),
-/// "hull" (float, optional: absent = everywhere inside), "inside_head" (float, optional).
+/// "hull" (float, optional: absent = everywhere inside), "inside_head" (float, optional),
+/// "below_bust" (float, optional: the bust test).
 /// The GridSet must outlive the field.
 class OrientationField {
  public:
@@ -129,15 +130,14 @@ class OrientationField {
   /// under them (inside_head lies in the hull: there the slice is the hull's bottom, as on
   /// short hair, not the head mesh's cut). Returns the number of body voxels.
   size_t markBody(double rise, int grow);
-  /// Marks the body inside the head mesh's open bottom (the bust test): a vertical line
-  /// through a column crosses a bust that is closed above and open below an odd number of
-  /// times exactly when it leaves through the open bottom, i.e. runs down inside the body;
-  /// such a column is body below its lowest crossing (the bust's surface above the torso)
-  /// and below its lowest inside_head voxel, if any (the neck's columns cross only the
-  /// skull's top: there the body starts under the head's inside, as markBody's). The body
-  /// below the bust is taken to go on straight down. Adds to markBody's voxels; returns the
-  /// number of body voxels. `head` in the world frame of the grid.
-  size_t markBust(const TriMesh& head);
+  /// Marks the body inside the head mesh's open bottom (the bust test): diffuse's
+  /// "below_bust" voxels (the columns whose vertical line crosses the bust, closed above and
+  /// open below, an odd number of times, i.e. runs down inside the body, below their lowest
+  /// crossing), below the column's lowest inside_head voxel too, if any (the neck's columns
+  /// cross only the skull's top: there the body starts under the head's inside, as
+  /// markBody's). Adds to markBody's voxels; returns the number of body voxels. Throws Error
+  /// when the grids have no below_bust grid.
+  size_t markBust();
   /// Whether the nearest voxel is body (markBody, markBust; false before them, or outside
   /// the grid).
   bool inBody(const Eigen::Vector3d& p_world) const;
@@ -154,6 +154,7 @@ class OrientationField {
   const Eigen::Vector3f* orientation_ = nullptr;
   const float* hull_ = nullptr;
   const float* head_ = nullptr;
+  const float* bust_ = nullptr;  // below_bust
 };
 
 /// Every view's hair mask as a distance to the nearest hair pixel, to tell how many views

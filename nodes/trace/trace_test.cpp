@@ -582,35 +582,28 @@ TEST(TraceBody, StrandEndsWhereItRunsUnderTheNecksCut) {
 
 /// A box x, z in [lo, hi], y in [y0, y1] as a triangle mesh: its top and four walls, and
 /// its bottom too when `closed` (the bust is open below).
-TriMesh boxMesh(double lo, double hi, double y0, double y1, bool closed) {
-  TriMesh m;
-  TriMesh::VertexHandle v[8];
-  for (int c = 0; c < 8; ++c)
-    v[c] = m.add_vertex(TriMesh::Point((c & 1) ? hi : lo, (c & 2) ? y1 : y0, (c & 4) ? hi : lo));
-  auto quad = [&](int a, int b, int c, int d) {
-    m.add_face(v[a], v[b], v[c]);
-    m.add_face(v[a], v[c], v[d]);
-  };
-  // Counter-clockwise seen from outside.
-  quad(2, 6, 7, 3);              // top (y1)
-  quad(0, 2, 3, 1);              // z = lo
-  quad(4, 5, 7, 6);              // z = hi
-  quad(0, 4, 6, 2);              // x = lo
-  quad(1, 3, 7, 5);              // x = hi
-  if (closed) quad(0, 1, 5, 4);  // bottom (y0)
-  return m;
+// Diffuse's below_bust for a bust over the columns with centres in [lo, hi) in x and z, open
+// below with its top at y `top`: those columns below it (diffuse_test checks the crossings).
+void addBust(GridSet& g, double lo, double hi, double top) {
+  auto& b = g.scalars["below_bust"];
+  b.resize(g.frame.size(), 0.f);
+  for (size_t idx = 0; idx < g.frame.size(); ++idx) {
+    const Vector3d c =
+        g.frame.center(g.frame.coords(idx).x(), g.frame.coords(idx).y(), g.frame.coords(idx).z());
+    if (c.x() >= lo && c.x() < hi && c.z() >= lo && c.z() < hi && c.y() < top) b[idx] = 1.f;
+  }
 }
 
 TEST(TraceBody, StrandEndsInTheBodyBelowTheBustsOpenBottom) {
-  // The head mesh is a bust open below (a box x, z 10..30, y 20..35.5 without its bottom);
-  // its inside as diffuse marks it ends at y 28 (the ray vote loses the open bottom), and
-  // the hull is one solid block down to the grid's bottom (the body the cameras cannot
-  // tell from the hair in front of and behind it). The field runs down and toward -x (1
-  // across for 2 down): a strand rooted beside the bust at x 36, y 24 passes under its
-  // open bottom (x < 30 from y 12 down) and without the test runs on through the body.
-  // markBust makes every column of the bust's footprint (one crossing: the top) body below
-  // y 28, and the strand ends before its first point there; the columns beside the bust
-  // are not body, and a closed box (two crossings per column) marks nothing.
+  // The head mesh is a bust open below (a box x, z 10..30, y 20..35.5 without its bottom):
+  // diffuse's below_bust is its footprint's columns below its top (one crossing each); its
+  // inside as diffuse marks it ends at y 28 (the ray vote loses the open bottom), and the
+  // hull is one solid block down to the grid's bottom (the body the cameras cannot tell from
+  // the hair in front of and behind it). The field runs down and toward -x (1 across for 2
+  // down): a strand rooted beside the bust at x 36, y 24 passes under its open bottom (x <
+  // 30 from y 12 down) and without the test runs on through the body. markBust makes every
+  // column of the bust's footprint body below y 28, and the strand ends before its first
+  // point there; the columns beside the bust are not body.
   const int n = 41;
   GridSet g = makeGrid(
       n, 1.0, [](const Vector3d&) { return Vector3d(-1, -2, 0); },
@@ -618,10 +611,13 @@ TEST(TraceBody, StrandEndsInTheBodyBelowTheBustsOpenBottom) {
   setHead(g, [](const Vector3d& c) {
     return c.x() >= 10 && c.x() <= 30 && c.z() >= 10 && c.z() <= 30 && c.y() >= 28 && c.y() <= 35;
   });
-  const TriMesh bust = boxMesh(10, 30, 20, 35.5, false);
+  // Without below_bust there is nothing to mark: an error, not a silent pass.
+  OrientationField none(g);
+  EXPECT_THROW(none.markBust(), Error);
+  addBust(g, 10, 30, 35.5);
   OrientationField f(g);
   // 20 x 20 columns (centres 10..29), body below their lowest head voxel (y 28).
-  EXPECT_EQ(f.markBust(bust), size_t(20 * 20 * 28));
+  EXPECT_EQ(f.markBust(), size_t(20 * 20 * 28));
   EXPECT_TRUE(f.inBody({20, 10, 20}));   // under the bust
   EXPECT_TRUE(f.inBody({20, 25, 20}));   // inside it, below diffuse's inside
   EXPECT_FALSE(f.inBody({20, 30, 20}));  // the head
@@ -649,19 +645,17 @@ TEST(TraceBody, StrandEndsInTheBodyBelowTheBustsOpenBottom) {
   GridSet bare = g;
   bare.scalars.erase("inside_head");
   OrientationField fb(bare);
-  EXPECT_EQ(fb.markBust(bust), size_t(20 * 20 * 36));
-  // A closed box: every column through it crosses it twice, nothing is body.
-  OrientationField fc(g);
-  EXPECT_EQ(fc.markBust(boxMesh(10, 30, 20, 35.5, true)), 0u);
-  EXPECT_EQ(traceStrand(fc, root, normal, p, out), TraceStop::Score);
-  EXPECT_LT(out.back().y(), 1);
+  EXPECT_EQ(fb.markBust(), size_t(20 * 20 * 36));
   // markBody's voxels stay, the bust's are added to them: here every head column (x, z
   // 10..30 inclusive) is a neck column of markBody's, the bust's footprint among them.
   OrientationField both(g);
   EXPECT_EQ(both.markBody(5, 0), size_t(21 * 21 * 28));
-  EXPECT_EQ(both.markBust(bust), size_t(21 * 21 * 28));
+  EXPECT_EQ(both.markBust(), size_t(21 * 21 * 28));
   // A second bust over x, z 0..20: its 300 columns without head are body below its top.
-  EXPECT_EQ(both.markBust(boxMesh(0, 20, 20, 35.5, false)), size_t(21 * 21 * 28 + 300 * 36));
+  addBust(g, 0, 20, 35.5);
+  OrientationField two(g);
+  EXPECT_EQ(two.markBody(5, 0), size_t(21 * 21 * 28));
+  EXPECT_EQ(two.markBust(), size_t(21 * 21 * 28 + 300 * 36));
 }
 
 TEST(TraceMasks, StrandLeavingAKnownMaskStops) {
