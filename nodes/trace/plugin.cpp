@@ -89,6 +89,10 @@ const NodeSpec& spec() {
                   "lowest slice (0 = off)"),
         paramSpec("body_grow", ParamType::Int, "0", 0, 100,
                   "body test: the neck's columns grown by this many voxels within the slice"),
+        boolParam("body_bust", "false",
+                  "body test: also the head mesh's inside continued straight down below its "
+                  "open bottom (diffuse's below_bust grid: columns crossing the mesh an odd "
+                  "number of times, below their lowest crossing), below the lowest head voxel"),
         paramSpec("layer_cm", ParamType::Float, "0", 0, 1000,
                   "layer start (needs `pose`): a root whose hull layer above it (along its normal) "
                   "is thinner than this many template cm keeps its first layer_ahead_cm at most "
@@ -152,6 +156,7 @@ void run(NodeContext& ctx) {
   GridSet grids;
   TriMesh mesh;
   MaskSet masks;
+  const bool bust = p.getBool("body_bust");
   tbb::parallel_invoke([&] { grids = readGrids(ctx.input("grid")); },
                        [&] {
                          mesh = readMesh(ctx.input("growth"));
@@ -214,6 +219,16 @@ void run(NodeContext& ctx) {
                   marked);
     ctx.progress(0.1, m);
   }
+  if (bust) {
+    if (!grids.scalars.count("below_bust"))
+      throw Error(ctx.input("grid") +
+                  ": trace: body_bust needs the grid's 'below_bust' (diffuse version 5 or later "
+                  "writes it)");
+    const size_t marked = field.markBust();
+    tp.body_test = true;
+    ctx.progress(0.1, "body test: the bust's open bottom, " + std::to_string(marked) +
+                          " body voxels in all");
+  }
   TraceStats st;
   const auto t0 = std::chrono::steady_clock::now();
   const Strands strands = traceStrands(field, roots, normals, tp, &st, &masks);
@@ -248,6 +263,6 @@ void run(NodeContext& ctx) {
 }  // namespace
 
 HAIRGRAPH_NODE_ENTRY {
-  static const NodeDescriptor d{kAbiVersion, "trace", 10, &spec, &run};
+  static const NodeDescriptor d{kAbiVersion, "trace", 11, &spec, &run};
   return &d;
 }

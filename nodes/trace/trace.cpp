@@ -30,6 +30,9 @@ OrientationField::OrientationField(const GridSet& grids, bool with_depth) : fram
   if (head != grids.scalars.end() && head->second.size() == frame_.size())
     head_ = head->second.data();
   if (head_) findHeadColumns();
+  auto bust = grids.scalars.find("below_bust");
+  if (bust != grids.scalars.end() && bust->second.size() == frame_.size())
+    bust_ = bust->second.data();
   if (with_depth) computeDepth();
 }
 
@@ -335,6 +338,23 @@ size_t OrientationField::markBody(double rise, int grow) {
       }
     }
   return count;
+}
+
+size_t OrientationField::markBust() {
+  const GridFrame& f = frame_;
+  if (!bust_) throw Error("trace: the grid has no 'below_bust' grid (diffuse version 5 writes it)");
+  if (body_.size() != f.size()) body_.assign(f.size(), 0);
+  for (int k = 0; k < f.nz; ++k)
+    for (int i = 0; i < f.nx; ++i) {
+      const int low = head_low_.empty() ? -1 : head_low_[size_t(k) * f.nx + i];
+      for (int j = 0; j < f.ny && (low < 0 || j < low); ++j) {
+        const size_t idx = f.index(i, j, k);
+        if (bust_[idx] > 0.5f) body_[idx] = 1;
+      }
+    }
+  size_t total = 0;
+  for (unsigned char b : body_) total += b;
+  return total;
 }
 
 bool OrientationField::inBody(const Eigen::Vector3d& p_world) const {

@@ -48,7 +48,8 @@ struct TraceParams {
   /// until it would leave the hull or the mask test ends it. 0 = off.
   double fall_below = 0;
   /// Body test (ours): a strand ends before its first point (after the root) in the body
-  /// below the neck (OrientationField::markBody); needs markBody on the field. false = off.
+  /// below the neck (OrientationField::markBody, markBust); needs them on the field.
+  /// false = off.
   bool body_test = false;
   /// Layer start (ours): a root whose hull layer above it, measured along its normal, is
   /// thinner than this many voxels leaves the scalp lower than the bent normal: for its first
@@ -85,7 +86,8 @@ struct TraceStats {
 };
 
 /// A read-only view of the orientation field of a GridSet: "orientation" (Vec3f, required),
-/// "hull" (float, optional: absent = everywhere inside), "inside_head" (float, optional).
+/// "hull" (float, optional: absent = everywhere inside), "inside_head" (float, optional),
+/// "below_bust" (float, optional: the bust test).
 /// The GridSet must outlive the field.
 class OrientationField {
  public:
@@ -128,7 +130,16 @@ class OrientationField {
   /// under them (inside_head lies in the hull: there the slice is the hull's bottom, as on
   /// short hair, not the head mesh's cut). Returns the number of body voxels.
   size_t markBody(double rise, int grow);
-  /// Whether the nearest voxel is body (markBody; false before it, or outside the grid).
+  /// Marks the body inside the head mesh's open bottom (the bust test): diffuse's
+  /// "below_bust" voxels (the columns whose vertical line crosses the bust, closed above and
+  /// open below, an odd number of times, i.e. runs down inside the body, below their lowest
+  /// crossing), below the column's lowest inside_head voxel too, if any (the neck's columns
+  /// cross only the skull's top: there the body starts under the head's inside, as
+  /// markBody's). Adds to markBody's voxels; returns the number of body voxels. Throws Error
+  /// when the grids have no below_bust grid.
+  size_t markBust();
+  /// Whether the nearest voxel is body (markBody, markBust; false before them, or outside
+  /// the grid).
   bool inBody(const Eigen::Vector3d& p_world) const;
 
  private:
@@ -143,6 +154,7 @@ class OrientationField {
   const Eigen::Vector3f* orientation_ = nullptr;
   const float* hull_ = nullptr;
   const float* head_ = nullptr;
+  const float* bust_ = nullptr;  // below_bust
 };
 
 /// Every view's hair mask as a distance to the nearest hair pixel, to tell how many views

@@ -580,6 +580,84 @@ TEST(TraceBody, StrandEndsWhereItRunsUnderTheNecksCut) {
   EXPECT_EQ(st.stopped_by_body, 1u);
 }
 
+/// A box x, z in [lo, hi], y in [y0, y1] as a triangle mesh: its top and four walls, and
+/// its bottom too when `closed` (the bust is open below).
+// Diffuse's below_bust for a bust over the columns with centres in [lo, hi) in x and z, open
+// below with its top at y `top`: those columns below it (diffuse_test checks the crossings).
+void addBust(GridSet& g, double lo, double hi, double top) {
+  auto& b = g.scalars["below_bust"];
+  b.resize(g.frame.size(), 0.f);
+  for (size_t idx = 0; idx < g.frame.size(); ++idx) {
+    const Vector3d c =
+        g.frame.center(g.frame.coords(idx).x(), g.frame.coords(idx).y(), g.frame.coords(idx).z());
+    if (c.x() >= lo && c.x() < hi && c.z() >= lo && c.z() < hi && c.y() < top) b[idx] = 1.f;
+  }
+}
+
+TEST(TraceBody, StrandEndsInTheBodyBelowTheBustsOpenBottom) {
+  // The head mesh is a bust open below (a box x, z 10..30, y 20..35.5 without its bottom):
+  // diffuse's below_bust is its footprint's columns below its top (one crossing each); its
+  // inside as diffuse marks it ends at y 28 (the ray vote loses the open bottom), and the
+  // hull is one solid block down to the grid's bottom (the body the cameras cannot tell from
+  // the hair in front of and behind it). The field runs down and toward -x (1 across for 2
+  // down): a strand rooted beside the bust at x 36, y 24 passes under its open bottom (x <
+  // 30 from y 12 down) and without the test runs on through the body. markBust makes every
+  // column of the bust's footprint body below y 28, and the strand ends before its first
+  // point there; the columns beside the bust are not body.
+  const int n = 41;
+  GridSet g = makeGrid(
+      n, 1.0, [](const Vector3d&) { return Vector3d(-1, -2, 0); },
+      [](const Vector3d& c) { return c.x() >= 1 && c.x() <= 39 && c.z() >= 1 && c.z() <= 39; });
+  setHead(g, [](const Vector3d& c) {
+    return c.x() >= 10 && c.x() <= 30 && c.z() >= 10 && c.z() <= 30 && c.y() >= 28 && c.y() <= 35;
+  });
+  // Without below_bust there is nothing to mark: an error, not a silent pass.
+  OrientationField none(g);
+  EXPECT_THROW(none.markBust(), Error);
+  addBust(g, 10, 30, 35.5);
+  OrientationField f(g);
+  // 20 x 20 columns (centres 10..29), body below their lowest head voxel (y 28).
+  EXPECT_EQ(f.markBust(), size_t(20 * 20 * 28));
+  EXPECT_TRUE(f.inBody({20, 10, 20}));   // under the bust
+  EXPECT_TRUE(f.inBody({20, 25, 20}));   // inside it, below diffuse's inside
+  EXPECT_FALSE(f.inBody({20, 30, 20}));  // the head
+  EXPECT_FALSE(f.inBody({34, 10, 20}));  // beside the bust
+  EXPECT_FALSE(f.inBody({20, 10, 34}));
+
+  TraceParams p = rawParams();
+  p.bend_deg = 0;
+  const Vector3d root(36, 24, 20), normal = Vector3d(-1, -2, 0).normalized();
+  std::vector<Vector3f> out;
+  // Without the test the strand runs on under the bust, through the body, to the grid's
+  // bottom.
+  EXPECT_EQ(traceStrand(f, root, normal, p, out), TraceStop::Score);
+  EXPECT_LT(out.back().x(), 26);
+  EXPECT_LT(out.back().y(), 1);
+  p.body_test = true;
+  EXPECT_EQ(traceStrand(f, root, normal, p, out), TraceStop::Body);
+  for (const auto& q : out) EXPECT_FALSE(f.inBody(q.cast<double>()));
+  // The last point is the last one before x 29.5 (the nearest voxel then is 29, in the
+  // footprint; steps of 0.75 voxel along (-1, -2) / sqrt 5), below the bust's bottom.
+  EXPECT_GT(out.back().x(), 29.5);
+  EXPECT_LT(out.back().x(), 29.5 + 0.75 / std::sqrt(5.0) + 1e-6);
+  EXPECT_LT(out.back().y(), 20);
+  // Without diffuse's inside the bust's own inside is body too, below its top (y 35.5).
+  GridSet bare = g;
+  bare.scalars.erase("inside_head");
+  OrientationField fb(bare);
+  EXPECT_EQ(fb.markBust(), size_t(20 * 20 * 36));
+  // markBody's voxels stay, the bust's are added to them: here every head column (x, z
+  // 10..30 inclusive) is a neck column of markBody's, the bust's footprint among them.
+  OrientationField both(g);
+  EXPECT_EQ(both.markBody(5, 0), size_t(21 * 21 * 28));
+  EXPECT_EQ(both.markBust(), size_t(21 * 21 * 28));
+  // A second bust over x, z 0..20: its 300 columns without head are body below its top.
+  addBust(g, 0, 20, 35.5);
+  OrientationField two(g);
+  EXPECT_EQ(two.markBody(5, 0), size_t(21 * 21 * 28));
+  EXPECT_EQ(two.markBust(), size_t(21 * 21 * 28 + 300 * 36));
+}
+
 TEST(TraceMasks, StrandLeavingAKnownMaskStops) {
   // Two views (front, side) of a 100 x 100 image, nominal cameras (world = pixels, image
   // centre at the origin); hair where x < 10 in the front view and everywhere in the side
