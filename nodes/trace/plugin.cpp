@@ -99,6 +99,9 @@ const NodeSpec& spec() {
                   "atan(thickness / layer_ahead_cm) off the scalp (0 = off, the paper's rule)"),
         paramSpec("layer_ahead_cm", ParamType::Float, "6", 0.01, 1000,
                   "layer start: look-ahead length, in template cm"),
+        paramSpec("layer_retry_cm", ParamType::Float, "0", 0, 1000,
+                  "layer start: only for roots whose paper strand is shorter than this many "
+                  "template cm (0 = every root with a thin layer)"),
     };
     return n;
   }();
@@ -200,6 +203,7 @@ void run(NodeContext& ctx) {
     const double scale = readPose(ctx.input("pose")).scale;
     tp.layer_thin = layer_cm * scale / grids.frame.voxel;
     tp.layer_ahead = p.getFloat("layer_ahead_cm") * scale / grids.frame.voxel;
+    tp.layer_retry = p.getFloat("layer_retry_cm") * scale / grids.frame.voxel;
     char m[160];
     std::snprintf(m, sizeof m,
                   "layer start: layers under %.2f cm = %.2f voxels, look-ahead %.2f voxels",
@@ -207,6 +211,7 @@ void run(NodeContext& ctx) {
     ctx.progress(0.1, m);
   }
   OrientationField field(grids, tp.depth_max > 0);
+  if (tp.layer_thin > 0) field.computeThickness();
   const double body_cm = p.getFloat("body_cm");
   if (body_cm > 0) {
     if (!ctx.hasInput("pose"))

@@ -58,6 +58,10 @@ struct TraceParams {
   /// d_{-1} everywhere).
   double layer_thin = 0;
   double layer_ahead = 4;  ///< look-ahead length L of the layer start, in voxels
+  /// Layer retry (ours): with layer_retry > 0 the layer start applies only to a root whose
+  /// paper strand (traced first, unsmoothed) is shorter than this many voxels: the start is
+  /// a second try where the paper's start fails, not a new start. 0 = every thin root.
+  double layer_retry = 0;
 };
 
 /// Why a strand stopped (for statistics).
@@ -142,8 +146,17 @@ class OrientationField {
   /// the grid).
   bool inBody(const Eigen::Vector3d& p_world) const;
 
+  /// Computes layerWidth's grid (two 2D distance transforms per slice; no-op without the
+  /// hull and inside_head grids).
+  void computeThickness();
+  /// The hair layer's width through the nearest voxel within its horizontal slice, in
+  /// voxels: its distance to the head plus its distance out of the hull (0 outside the
+  /// layer; 1e6 where the slice holds no head, or before computeThickness).
+  double layerWidth(const Eigen::Vector3d& p_world) const;
+
  private:
   void computeDepth();     // exact 2D Euclidean distance transform per slice + column runs
+  std::vector<float> thick_;  // layerWidth per voxel (computeThickness)
   void findHeadColumns();  // head_low_, head_lowest_
   GridFrame frame_;
   std::vector<float> depth_;
