@@ -211,7 +211,6 @@ void run(NodeContext& ctx) {
     ctx.progress(0.1, m);
   }
   OrientationField field(grids, tp.depth_max > 0);
-  if (tp.layer_thin > 0) field.computeThickness();
   const double body_cm = p.getFloat("body_cm");
   if (body_cm > 0) {
     if (!ctx.hasInput("pose"))

@@ -271,55 +271,6 @@ void OrientationField::computeDepth() {
     }
 }
 
-void OrientationField::computeThickness() {
-  const GridFrame& f = frame_;
-  thick_.assign(f.size(), 0.0f);
-  if (!hull_ || !head_) return;
-  const double far = 1e12;
-  const int n = std::max(f.nx, f.nz);
-  // Per horizontal slice, the distance to the head and the distance out of the hull: their
-  // sum is the layer's width through the voxel (its thickness where the layer is upright).
-  tbb::parallel_for(tbb::blocked_range<int>(0, f.ny), [&](const tbb::blocked_range<int>& r) {
-    std::vector<double> a(n), b(n), col(size_t(f.nx) * f.nz);
-    std::vector<int> v(n);
-    std::vector<double> z(n + 1);
-    std::vector<float> dist[2];
-    for (int j = r.begin(); j < r.end(); ++j) {
-      for (int which = 0; which < 2; ++which) {
-        auto source = [&](size_t idx) {
-          return which == 0 ? head_[idx] > 0.5f : !(hull_[idx] > 0.5f);
-        };
-        dist[which].assign(size_t(f.nx) * f.nz, 0.0f);
-        for (int k = 0; k < f.nz; ++k) {
-          for (int i = 0; i < f.nx; ++i) a[i] = source(f.index(i, j, k)) ? 0.0 : far;
-          edt1d(a.data(), b.data(), f.nx, v, z);
-          for (int i = 0; i < f.nx; ++i) col[size_t(k) * f.nx + i] = b[i];
-        }
-        for (int i = 0; i < f.nx; ++i) {
-          for (int k = 0; k < f.nz; ++k) a[k] = col[size_t(k) * f.nx + i];
-          edt1d(a.data(), b.data(), f.nz, v, z);
-          for (int k = 0; k < f.nz; ++k)
-            dist[which][size_t(k) * f.nx + i] = float(std::sqrt(std::min(b[k], far)));
-        }
-      }
-      for (int k = 0; k < f.nz; ++k)
-        for (int i = 0; i < f.nx; ++i) {
-          const size_t idx = f.index(i, j, k);
-          const size_t c = size_t(k) * f.nx + i;
-          if (!(hull_[idx] > 0.5f) || head_[idx] > 0.5f) continue;
-          // far (no head in the slice): no upright layer to measure.
-          thick_[idx] = dist[0][c] > 1e5f ? 1e6f : dist[0][c] + dist[1][c];
-        }
-    }
-  });
-}
-
-double OrientationField::layerWidth(const Eigen::Vector3d& p_world) const {
-  size_t idx;
-  if (thick_.empty() || !nearestVoxel(frame_, p_world, idx)) return 1e6;
-  return thick_[idx];
-}
-
 double OrientationField::hullBelow(const Eigen::Vector3d& p_world) const {
   if (depth_.empty()) throw Error("trace: hullBelow needs OrientationField(grids, true)");
   size_t idx;
@@ -455,10 +406,11 @@ Eigen::Vector3d capElevation(const Eigen::Vector3d& d, const Eigen::Vector3d& n,
 }
 }  // namespace
 
-TraceStop traceStrand(const OrientationField& field, const Eigen::Vector3d& p0,
-                      const Eigen::Vector3d& n, const TraceParams& params,
-                      std::vector<Eigen::Vector3f>& out, UncertainCause* cause,
-                      const MaskSet* masks, bool* fell) {
+namespace {
+TraceStop traceOnce(const OrientationField& field, const Eigen::Vector3d& p0,
+                    const Eigen::Vector3d& n, const TraceParams& params,
+                    std::vector<Eigen::Vector3f>& out, UncertainCause* cause, const MaskSet* masks,
+                    bool* fell) {
   const double voxel = field.frame().voxel;
   const double delta = params.step * voxel;
   const double cos_max = std::cos(params.theta_max_deg * M_PI / 180.0);
@@ -619,6 +571,25 @@ TraceStop traceStrand(const OrientationField& field, const Eigen::Vector3d& p0,
   }
   return why;
 }
+}  // namespace
+
+TraceStop traceStrand(const OrientationField& field, const Eigen::Vector3d& p0,
+                      const Eigen::Vector3d& n, const TraceParams& params,
+                      std::vector<Eigen::Vector3f>& out, UncertainCause* cause,
+                      const MaskSet* masks, bool* fell) {
+  if (!(params.layer_thin > 0 && params.layer_retry > 0))
+    return traceOnce(field, p0, n, params, out, cause, masks, fell);
+  // Layer retry: the paper's start first; the layer start only where that strand is a stub
+  // (it climbed out of a thin layer at once), so strands the paper's start carries keep
+  // their paper shape, and their length.
+  TraceParams paper = params;
+  paper.layer_thin = 0;
+  const TraceStop why = traceOnce(field, p0, n, paper, out, cause, masks, fell);
+  double len = 0;
+  for (size_t k = 1; k < out.size(); ++k) len += (out[k] - out[k - 1]).norm();
+  if (len >= params.layer_retry * field.frame().voxel) return why;
+  return traceOnce(field, p0, n, params, out, cause, masks, fell);
+}
 
 void smoothStrand(std::vector<Eigen::Vector3f>& pts, int iterations, double alpha) {
   const size_t n = pts.size();
@@ -670,36 +641,8 @@ Strands traceStrands(const OrientationField& field, const std::vector<Eigen::Vec
   tbb::parallel_for(tbb::blocked_range<size_t>(0, n), [&](const tbb::blocked_range<size_t>& r) {
     for (size_t i = r.begin(); i != r.end(); ++i) {
       bool f = false;
-      if (params.layer_thin > 0 && params.layer_retry > 0) {
-        TraceParams paper = params;
-        paper.layer_thin = 0;
-        why[i] = traceStrand(field, roots[i], normals[i], paper, lines[i], &cause[i], masks, &f);
-        double len = 0;
-        for (size_t k = 1; k < lines[i].size(); ++k)
-          len += (lines[i][k] - lines[i][k - 1]).norm();
-        if (len < params.layer_retry * field.frame().voxel)
-          why[i] =
-              traceStrand(field, roots[i], normals[i], params, lines[i], &cause[i], masks, &f);
-      } else {
-        why[i] = traceStrand(field, roots[i], normals[i], params, lines[i], &cause[i], masks, &f);
-      }
+      why[i] = traceStrand(field, roots[i], normals[i], params, lines[i], &cause[i], masks, &f);
       fell[i] = f;
-      if (std::getenv("HG_CROWN_DEBUG") && params.layer_thin > 0) {
-        const Eigen::Vector3d nu = normals[i].normalized();
-        const double t = layerAbove(field, roots[i], nu, params.layer_thin);
-        if (t > 0 && t < params.layer_thin) {
-          std::string line = "LAYER " + std::to_string(i) + " t " + std::to_string(t) + " :";
-          for (size_t k = 0; k < lines[i].size(); k += 2) {
-            const Eigen::Vector3d q = lines[i][k].cast<double>();
-            char b[96];
-            std::snprintf(b, sizeof b, " %.1f/%.1f/%.1f", q.y() / field.frame().voxel,
-                          field.layerWidth(q), field.depth(q));
-            line += b;
-          }
-          line += "\n";
-          std::fputs(line.c_str(), stderr);
-        }
-      }
       smoothStrand(lines[i], params.smooth_iterations, alpha);
     }
   });

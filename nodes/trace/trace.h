@@ -146,17 +146,8 @@ class OrientationField {
   /// the grid).
   bool inBody(const Eigen::Vector3d& p_world) const;
 
-  /// Computes layerWidth's grid (two 2D distance transforms per slice; no-op without the
-  /// hull and inside_head grids).
-  void computeThickness();
-  /// The hair layer's width through the nearest voxel within its horizontal slice, in
-  /// voxels: its distance to the head plus its distance out of the hull (0 outside the
-  /// layer; 1e6 where the slice holds no head, or before computeThickness).
-  double layerWidth(const Eigen::Vector3d& p_world) const;
-
  private:
   void computeDepth();     // exact 2D Euclidean distance transform per slice + column runs
-  std::vector<float> thick_;  // layerWidth per voxel (computeThickness)
   void findHeadColumns();  // head_low_, head_lowest_
   GridFrame frame_;
   std::vector<float> depth_;
@@ -220,7 +211,9 @@ double layerAbove(const OrientationField& field, const Eigen::Vector3d& p, const
 /// `cause` (optional) receives what began the final run of uncertain steps. With `masks`
 /// and params.mask_views > 0, the strand ends before its first point (after the root) that
 /// lies more than mask_margin voxels off the hair in mask_views or more views. `fell`
-/// (optional) receives whether the strand fell (params.fall_below).
+/// (optional) receives whether the strand fell (params.fall_below). With params.layer_retry
+/// > 0 the layer start is a retry: the paper's strand is traced first and kept unless it is
+/// shorter than layer_retry voxels (raw polyline).
 TraceStop traceStrand(const OrientationField& field, const Eigen::Vector3d& p0,
                       const Eigen::Vector3d& n, const TraceParams& params,
                       std::vector<Eigen::Vector3f>& out, UncertainCause* cause = nullptr,

@@ -774,3 +774,64 @@ TEST(TraceLayer, StrandStaysInAThinLayerOverTheScalpWithTheLayerStart) {
   ASSERT_EQ(thick.size(), paper.size());
   for (size_t k = 0; k < thick.size(); ++k) EXPECT_EQ(thick[k], paper[k]) << k;
 }
+
+TEST(TraceLayer, RetryRestartsAStubWithTheLayerStartAndKeepsALongPaperStrand) {
+  // The layer test's scalp patch (tilted 20 deg, downhill toward +z, hull layer 1.5 voxels
+  // thick). Root A sits in the growth voxels holding the bent normal: the paper's strand climbs
+  // out at once (a stub). Root B, 14 voxels across the slope, sits in hair lying downhill: the
+  // paper's strand runs down the layer. With the retry (layer_retry 8 voxels) A gets the layer
+  // start's strand exactly and B keeps the paper's exactly, although both roots' layers are thin.
+  const double h = 1, a = 20 * M_PI / 180;
+  const Vector3d n(0, std::cos(a), std::sin(a));
+  const Vector3d o(24, 24, 10);
+  const Vector3d bent = bentNormal(n, 45);
+  const Vector3d downhill(0, -std::sin(a), std::cos(a));
+  auto above = [&](const Vector3d& c) { return (c - o).dot(n); };
+  GridSet g = makeGrid(
+      48, h,
+      [&](const Vector3d& c) { return above(c) < 1 && (c - o).norm() < 6 ? bent : downhill; },
+      [&](const Vector3d& c) { return above(c) > -6 && above(c) <= 1.5; });
+  setHead(g, [&](const Vector3d& c) { return above(c) < 0; });
+  OrientationField field(g);
+  const Vector3d rootA = o, rootB = o + Vector3d(-14, 0, 0) + 0.5 * n;
+  ASSERT_LT(layerAbove(field, rootA, n, 3), 3);
+  ASSERT_LT(layerAbove(field, rootB, n, 3), 3);
+  auto length = [](const std::vector<Vector3f>& s) {
+    double l = 0;
+    for (size_t k = 1; k < s.size(); ++k) l += (s[k] - s[k - 1]).norm();
+    return l;
+  };
+  auto same = [](const std::vector<Vector3f>& x, const std::vector<Vector3f>& y) {
+    if (x.size() != y.size()) return false;
+    for (size_t k = 0; k < x.size(); ++k)
+      if (x[k] != y[k]) return false;
+    return true;
+  };
+  TraceParams p = rawParams();
+  std::vector<Vector3f> paperA, paperB, layerA, layerB, retryA, retryB;
+  traceStrand(field, rootA, n, p, paperA);
+  traceStrand(field, rootB, n, p, paperB);
+  p.layer_thin = 3;
+  p.layer_ahead = 8;
+  traceStrand(field, rootA, n, p, layerA);
+  traceStrand(field, rootB, n, p, layerB);
+  p.layer_retry = 8;
+  const TraceStop whyA = traceStrand(field, rootA, n, p, retryA);
+  traceStrand(field, rootB, n, p, retryB);
+  EXPECT_LT(length(paperA), 8);   // the stub
+  EXPECT_GT(length(paperB), 25);  // the paper's start carries B
+  EXPECT_GT(length(layerA), 25);
+  EXPECT_TRUE(same(retryA, layerA));
+  EXPECT_NE(whyA, TraceStop::Fallback);
+  EXPECT_TRUE(same(retryB, paperB));
+  for (size_t k = 1; k < retryA.size(); ++k) {  // A's strand in the layer, as the layer test's
+    const double s = above(retryA[k].cast<double>());
+    EXPECT_GT(s, 0) << k;
+    EXPECT_LE(s, 2) << k;
+  }
+  // A retry threshold under the stub's length keeps the stub: the paper's strand exactly.
+  p.layer_retry = 0.5 * length(paperA);
+  std::vector<Vector3f> kept;
+  traceStrand(field, rootA, n, p, kept);
+  EXPECT_TRUE(same(kept, paperA));
+}
