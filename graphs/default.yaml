@@ -125,8 +125,16 @@ nodes:
     # down is body too (diffuse's below_bust: the columns crossing it an odd number of times,
     # below their lowest crossing): side strands on long hair ran into the chest under the
     # shoulders.
+    # And the layer start as a retry (ours, issue 6): a root whose paper strand is shorter than
+    # 6 cm and whose hull layer above it is thinner than 1.8 cm is traced again leaving the
+    # scalp at most atan(thickness / 6 cm): the crown's stubs, which climbed out of the thin
+    # top layer at once, lie in it instead; every other strand stays the paper's (on every
+    # thin root, session 11, short's crown strands ran on down the side of the head, -0.02).
+    # Every true strand, F1 @5 mm / guides under 3 cm: short 0.890 / 20 -> 0.889 / 12, bob
+    # 0.893 / 13 -> 0.897 / 6, long 0.780 / 12 -> 0.783 / 3, wavy 0.751 / 11 -> 0.762 / 4;
+    # guides > 2 cm out unchanged (nodes/trace/README.md, "Layer retry").
     params: { slide_steps: 12, slide_below: 16, theta_max: 60, depth_max_cm: 4.25, fall_below: 30,
-              body_cm: 3.5, body_bust: true }
+              body_cm: 3.5, body_bust: true, layer_cm: 1.8, layer_ahead_cm: 6, layer_retry_cm: 6 }
   trim:
     type: trim
     inputs:
