@@ -83,6 +83,13 @@ const NodeSpec& spec() {
                   "fall: where the depth test would end a strand clear of the head (below its "
                   "lowest slice, not under it) with at least this many hull voxels below, the "
                   "strand falls straight down to the hull's bottom instead (voxels; 0 = off)"),
+        paramSpec("drape_steps", ParamType::Int, "0", 0, 10000,
+                  "drape (needs the body test): up to this many steps that would enter the body "
+                  "slide down its top instead, one voxel above it, and past its edge the strand "
+                  "falls straight down (0 = off: the body test ends the strand)"),
+        paramSpec("drape_gap", ParamType::Float, "0", 0, 1000,
+                  "drape: also where the depth test would end a strand at most this many voxels "
+                  "above the body's top (0 = only where the body test would)"),
         paramSpec("body_cm", ParamType::Float, "0", 0, 1000,
                   "body test (needs `pose`): a strand ends before a point below the neck, in the "
                   "columns whose lowest head voxel lies at most this many cm above the head's "
@@ -149,6 +156,8 @@ void run(NodeContext& ctx) {
   tp.slide_max_deg = p.getFloat("slide_max_deg");
   tp.slide_below = p.getFloat("slide_below");
   tp.fall_below = p.getFloat("fall_below");
+  tp.drape_steps = static_cast<int>(p.getInt("drape_steps"));
+  tp.drape_gap = p.getFloat("drape_gap");
 
   if (tp.bend_deg > tp.theta_max_deg)
     ctx.warn(
@@ -249,12 +258,13 @@ void run(NodeContext& ctx) {
       msg, sizeof msg,
       "%zu strands, %zu points, mean length %.1f voxels, %zu stopped by score (%zu left "
       "the hull, %zu re-entered the head, %zu turned sharply, %zu lost the field), %zu by "
-      "the masks (%zu views), %zu by depth, %zu by the body, %zu fell (%zu to the hull's "
+      "the masks (%zu views), %zu by depth, %zu by the body, %zu draped, %zu fell (%zu to the "
+      "hull's "
       "bottom), %zu by max_length, %zu fallback, %zu roots outside the hull, %.1f ms",
       st.strands, st.points, st.mean_length / field.frame().voxel, st.stopped_by_score,
       st.ended_outside_hull, st.ended_in_head, st.ended_by_turn, st.ended_without_field,
-      st.stopped_by_masks, masks.size(), st.stopped_by_depth, st.stopped_by_body, st.fell,
-      st.stopped_by_fall, st.stopped_by_length, st.fallback, st.roots_outside_hull, ms);
+      st.stopped_by_masks, masks.size(), st.stopped_by_depth, st.stopped_by_body, st.draped,
+      st.fell, st.stopped_by_fall, st.stopped_by_length, st.fallback, st.roots_outside_hull, ms);
   ctx.progress(0.9, msg);
   if (st.fallback > 0)
     ctx.warn(std::to_string(st.fallback) + " of " + std::to_string(st.strands) +

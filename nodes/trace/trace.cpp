@@ -337,6 +337,7 @@ size_t OrientationField::markBody(double rise, int grow) {
         ++count;
       }
     }
+  findBodyTop();
   return count;
 }
 
@@ -354,7 +355,55 @@ size_t OrientationField::markBust() {
     }
   size_t total = 0;
   for (unsigned char b : body_) total += b;
+  findBodyTop();
   return total;
+}
+
+void OrientationField::findBodyTop() {
+  const GridFrame& f = frame_;
+  body_top_.assign(size_t(f.nx) * f.nz, -1);
+  if (body_.size() != f.size()) return;
+  for (int k = 0; k < f.nz; ++k)
+    for (int i = 0; i < f.nx; ++i)
+      for (int j = f.ny - 1; j >= 0; --j)
+        if (body_[f.index(i, j, k)]) {
+          body_top_[size_t(k) * f.nx + i] = j;
+          break;
+        }
+}
+
+int OrientationField::bodyTop(const Eigen::Vector3d& p_world) const {
+  size_t idx;
+  if (body_top_.empty() || !nearestVoxel(frame_, p_world, idx)) return -1;
+  const Eigen::Vector3i c = frame_.coords(idx);
+  return body_top_[size_t(c.z()) * frame_.nx + c.x()];
+}
+
+bool OrientationField::bodyDownhill(const Eigen::Vector3d& p_world, Eigen::Vector3d& dir) const {
+  const GridFrame& f = frame_;
+  if (body_top_.empty()) return false;
+  const Eigen::Vector3d v = f.toVoxel(p_world);
+  const int i = int(std::lround(v.x())), k = int(std::lround(v.z()));
+  if (i < 0 || k < 0 || i >= f.nx || k >= f.nz) return false;
+  const int h = body_top_[size_t(k) * f.nx + i];
+  if (h < 0) return false;
+  // A neighbour without body (or off the grid) is the body's edge: a drop.
+  auto top = [&](int a, int b) {
+    if (a < 0 || b < 0 || a >= f.nx || b >= f.nz) return double(h - 2);
+    const int t = body_top_[size_t(b) * f.nx + a];
+    return t < 0 ? double(h - 2) : double(t);
+  };
+  // Sobel-like: central differences averaged over the neighbouring rows, less voxel noise.
+  double gx = 0, gz = 0;
+  for (int o = -1; o <= 1; ++o) {
+    const double w = o == 0 ? 2 : 1;
+    gx += w * (top(i + 1, k + o) - top(i - 1, k + o));
+    gz += w * (top(i + o, k + 1) - top(i + o, k - 1));
+  }
+  const Eigen::Vector3d g(-gx, 0, -gz);
+  if (g.squaredNorm() < 1e-6) return false;
+  dir = g.normalized();
+  return true;
 }
 
 bool OrientationField::inBody(const Eigen::Vector3d& p_world) const {
@@ -410,7 +459,7 @@ namespace {
 TraceStop traceOnce(const OrientationField& field, const Eigen::Vector3d& p0,
                     const Eigen::Vector3d& n, const TraceParams& params,
                     std::vector<Eigen::Vector3f>& out, UncertainCause* cause, const MaskSet* masks,
-                    bool* fell) {
+                    bool* fell, bool* draped_out) {
   const double voxel = field.frame().voxel;
   const double delta = params.step * voxel;
   const double cos_max = std::cos(params.theta_max_deg * M_PI / 180.0);
@@ -447,9 +496,35 @@ TraceStop traceOnce(const OrientationField& field, const Eigen::Vector3d& p0,
   bool left_head = !field.insideHead(p0);
   TraceStop why = TraceStop::MaxLength;
   int slides = 0;  // steps pushed back into the hair layer (depth slide)
+  int drapes = 0;  // steps slid down the body's top (drape)
+  bool draped = false;
   UncertainCause streak = UncertainCause::None;  // what began the current uncertain run
   const Eigen::Vector3d down(0, -1, 0);
   bool falling = false;  // the fall: straight down, the field no longer read
+  // The drape: hair lying on the shoulders slides down the body's top instead of ending
+  // there, one step horizontally down its slope, lowered to one voxel above it (where the
+  // slope drops away), and falls past its edge. A displacement, not a new heading (the field still
+  // points into the body, so the next step drapes again). 1: draped, 2: ended by the masks,
+  // 0: no drape here (no slope, budget spent, or it would leave the hull).
+  auto drape = [&](const Eigen::Vector3d& next) {
+    Eigen::Vector3d g;
+    if (drapes >= params.drape_steps || !(field.bodyDownhill(p, g) || field.bodyDownhill(next, g)))
+      return 0;
+    Eigen::Vector3d q = p + delta * g;
+    const int top = field.bodyTop(q);
+    if (top >= 0) {
+      const double above = field.frame().origin.y() + voxel * (top + 1);
+      q.y() = std::min(q.y(), above);
+    }
+    if (field.inBody(q) || !field.insideHull(q) || field.insideHead(q)) return 0;
+    if (mask_test && masks->viewsOff(q, margin) >= params.mask_views) return 2;
+    ++drapes;
+    draped = true;
+    if (top < 0) falling = true;  // past the body's edge: the hair hangs
+    p = q;
+    out.push_back(p.cast<float>());
+    return 1;
+  };
   for (size_t i = 0; i < max_steps; ++i) {
     if (falling) {
       const Eigen::Vector3d next = p + delta * down;
@@ -524,7 +599,9 @@ TraceStop traceOnce(const OrientationField& field, const Eigen::Vector3d& p0,
     }
     // Body test: the body below the neck, which the head mesh does not reach, is not hair.
     if (params.body_test && field.inBody(next)) {
-      why = TraceStop::Body;
+      const int r = drape(next);
+      if (r == 1) continue;
+      why = r == 2 ? TraceStop::Masks : TraceStop::Body;
       break;
     }
     // Mask test: a point seen off the hair by enough views is not hair, whatever the hull.
@@ -534,6 +611,19 @@ TraceStop traceOnce(const OrientationField& field, const Eigen::Vector3d& p0,
     }
     // Depth test: hair is a layer; a point deep inside a solid slice of the hull is not hair.
     if (depth_test && field.depth(next) > params.depth_max) {
+      // Just above the body the hull is solid too (hair over the shoulders): drape there.
+      if (params.drape_gap > 0) {
+        const int top = field.bodyTop(next);
+        const double j = field.frame().toVoxel(next).y();
+        if (top >= 0 && j - top <= params.drape_gap) {
+          const int r = drape(next);
+          if (r == 1) continue;
+          if (r == 2) {
+            why = TraceStop::Masks;
+            break;
+          }
+        }
+      }
       // The fall: clear of the head, with the hull going on far below, the hair hangs over a
       // body the hull cannot see; it falls straight down from p instead of ending here.
       const Eigen::Vector3d drop = p + delta * down;
@@ -562,6 +652,7 @@ TraceStop traceOnce(const OrientationField& field, const Eigen::Vector3d& p0,
     }
   }
   if (fell) *fell = falling;
+  if (draped_out) *draped_out = draped;
   if (cause) *cause = why == TraceStop::Score ? streak : UncertainCause::None;
   if (!any_certain || out.size() < 2) {
     // No valid step: a short guide along the bent normal, so that the vertex has a strand.
@@ -576,19 +667,19 @@ TraceStop traceOnce(const OrientationField& field, const Eigen::Vector3d& p0,
 TraceStop traceStrand(const OrientationField& field, const Eigen::Vector3d& p0,
                       const Eigen::Vector3d& n, const TraceParams& params,
                       std::vector<Eigen::Vector3f>& out, UncertainCause* cause,
-                      const MaskSet* masks, bool* fell) {
+                      const MaskSet* masks, bool* fell, bool* draped) {
   if (!(params.layer_thin > 0 && params.layer_retry > 0))
-    return traceOnce(field, p0, n, params, out, cause, masks, fell);
+    return traceOnce(field, p0, n, params, out, cause, masks, fell, draped);
   // Layer retry: the paper's start first; the layer start only where that strand is a stub
   // (it climbed out of a thin layer at once), so strands the paper's start carries keep
   // their paper shape, and their length.
   TraceParams paper = params;
   paper.layer_thin = 0;
-  const TraceStop why = traceOnce(field, p0, n, paper, out, cause, masks, fell);
+  const TraceStop why = traceOnce(field, p0, n, paper, out, cause, masks, fell, draped);
   double len = 0;
   for (size_t k = 1; k < out.size(); ++k) len += (out[k] - out[k - 1]).norm();
   if (len >= params.layer_retry * field.frame().voxel) return why;
-  return traceOnce(field, p0, n, params, out, cause, masks, fell);
+  return traceOnce(field, p0, n, params, out, cause, masks, fell, draped);
 }
 
 void smoothStrand(std::vector<Eigen::Vector3f>& pts, int iterations, double alpha) {
@@ -636,13 +727,15 @@ Strands traceStrands(const OrientationField& field, const std::vector<Eigen::Vec
   std::vector<std::vector<Eigen::Vector3f>> lines(n);
   std::vector<TraceStop> why(n);
   std::vector<UncertainCause> cause(n, UncertainCause::None);
-  std::vector<unsigned char> fell(n, 0);
+  std::vector<unsigned char> fell(n, 0), draped(n, 0);
   const double alpha = params.smooth_alpha * field.frame().voxel;
   tbb::parallel_for(tbb::blocked_range<size_t>(0, n), [&](const tbb::blocked_range<size_t>& r) {
     for (size_t i = r.begin(); i != r.end(); ++i) {
-      bool f = false;
-      why[i] = traceStrand(field, roots[i], normals[i], params, lines[i], &cause[i], masks, &f);
+      bool f = false, dr = false;
+      why[i] =
+          traceStrand(field, roots[i], normals[i], params, lines[i], &cause[i], masks, &f, &dr);
       fell[i] = f;
+      draped[i] = dr;
       smoothStrand(lines[i], params.smooth_iterations, alpha);
     }
   });
@@ -666,6 +759,7 @@ Strands traceStrands(const OrientationField& field, const std::vector<Eigen::Vec
       if (why[i] == TraceStop::Fell) ++stats->stopped_by_fall;
       if (why[i] == TraceStop::Body) ++stats->stopped_by_body;
       stats->fell += fell[i];
+      stats->draped += draped[i];
       if (why[i] == TraceStop::Score) {
         stats->ended_outside_hull += cause[i] == UncertainCause::OutsideHull;
         stats->ended_in_head += cause[i] == UncertainCause::Head;

@@ -62,6 +62,16 @@ struct TraceParams {
   /// paper strand (traced first, unsmoothed) is shorter than this many voxels: the start is
   /// a second try where the paper's start fails, not a new start. 0 = every thin root.
   double layer_retry = 0;
+  /// Drape (ours): where the body test would end a strand, it instead slides down the body's
+  /// top (the hair lies on the shoulders): up to this many steps, each `step` horizontally
+  /// down the slope of the body's top surface, kept one voxel above it, the depth test not
+  /// applied (the hull over a body is solid); past the body's edge the strand falls straight
+  /// down as the fall does. 0 = off (the body test ends the strand).
+  int drape_steps = 0;
+  /// Drape: also where the depth test would end a strand at most this many voxels above the
+  /// body's top (the hull over the shoulders is solid above the body too). 0 = only where
+  /// the body test would.
+  double drape_gap = 0;
 };
 
 /// Why a strand stopped (for statistics).
@@ -82,6 +92,7 @@ struct TraceStats {
   size_t fell = 0;              ///< strands that fell (fall_below), whatever ended them
   size_t stopped_by_fall = 0;   ///< strands that fell to the bottom of the hull
   size_t stopped_by_body = 0;   ///< strands that reached the body below the neck (body test)
+  size_t draped = 0;            ///< strands that slid over the body's top (drape_steps)
   size_t roots_outside_hull = 0;
   /// Strands stopped by the score, by what started their final uncertain run.
   size_t ended_outside_hull = 0, ended_in_head = 0, ended_by_turn = 0, ended_without_field = 0;
@@ -145,6 +156,13 @@ class OrientationField {
   /// Whether the nearest voxel is body (markBody, markBust; false before them, or outside
   /// the grid).
   bool inBody(const Eigen::Vector3d& p_world) const;
+  /// The body's top in the nearest voxel's column: its highest body voxel's j (-1: no body
+  /// in the column, or outside the grid; markBody, markBust).
+  int bodyTop(const Eigen::Vector3d& p_world) const;
+  /// The horizontal direction down the body's top surface at p's column (central differences
+  /// of bodyTop over neighbouring columns, a column without body counting as a drop of 2
+  /// voxels): false where the top is flat or p's column holds no body.
+  bool bodyDownhill(const Eigen::Vector3d& p_world, Eigen::Vector3d& dir) const;
 
  private:
   void computeDepth();     // exact 2D Euclidean distance transform per slice + column runs
@@ -155,6 +173,8 @@ class OrientationField {
   std::vector<int> head_low_;  // each column's (k * nx + i) lowest inside_head voxel; -1: none
   int head_lowest_ = 0;        // the grid's lowest slice holding an inside_head voxel (ny: none)
   std::vector<unsigned char> body_;  // inBody per voxel (markBody)
+  std::vector<int> body_top_;        // each column's highest body voxel (-1: none)
+  void findBodyTop();
   const Eigen::Vector3f* orientation_ = nullptr;
   const float* hull_ = nullptr;
   const float* head_ = nullptr;
@@ -213,11 +233,12 @@ double layerAbove(const OrientationField& field, const Eigen::Vector3d& p, const
 /// lies more than mask_margin voxels off the hair in mask_views or more views. `fell`
 /// (optional) receives whether the strand fell (params.fall_below). With params.layer_retry
 /// > 0 the layer start is a retry: the paper's strand is traced first and kept unless it is
-/// shorter than layer_retry voxels (raw polyline).
+/// shorter than layer_retry voxels (raw polyline). `draped` (optional) receives whether
+/// the strand slid over the body's top (params.drape_steps).
 TraceStop traceStrand(const OrientationField& field, const Eigen::Vector3d& p0,
                       const Eigen::Vector3d& n, const TraceParams& params,
                       std::vector<Eigen::Vector3f>& out, UncertainCause* cause = nullptr,
-                      const MaskSet* masks = nullptr, bool* fell = nullptr);
+                      const MaskSet* masks = nullptr, bool* fell = nullptr, bool* draped = nullptr);
 
 /// Iben et al. 2013 second-order filter on edge vectors, run forward and backward (zero
 /// phase) `iterations` times, positions rebuilt from the fixed root. alpha and the mean edge

@@ -835,3 +835,92 @@ TEST(TraceLayer, RetryRestartsAStubWithTheLayerStartAndKeepsALongPaperStrand) {
   traceStrand(field, rootA, n, p, kept);
   EXPECT_TRUE(same(kept, paperA));
 }
+
+TEST(TraceBody, DrapeCarriesAStrandOverTheShoulderAndDownPastItsEdge) {
+  // A shoulder: diffuse's below_bust over x 0..30, z 10..30, its top sloping down toward +x
+  // (y 26 - x / 2: 26 at the neck, 11 at the shoulder's edge), the hull one solid block
+  // (x, z 1..39) to the grid's bottom, the field straight down (hair hangs; the diffused
+  // field is vertical over the body too). A strand from x 12, y 36 comes down onto the
+  // shoulder: the body test ends it there. With the drape it slides down the shoulder's top,
+  // one voxel above it, to its edge (x 30), and falls straight down beside it to the hull's
+  // bottom, every point in the hull and none in the body.
+  const int n = 41;
+  GridSet g = makeGrid(
+      n, 1.0, [](const Vector3d&) { return Vector3d(0, -1, 0); },
+      [](const Vector3d& c) { return c.x() >= 1 && c.x() <= 39 && c.z() >= 1 && c.z() <= 39; });
+  auto shoulder = [](double x) { return 26 - x / 2; };
+  auto& b = g.scalars["below_bust"];
+  b.assign(g.frame.size(), 0.f);
+  for (size_t idx = 0; idx < g.frame.size(); ++idx) {
+    const Eigen::Vector3i v = g.frame.coords(idx);
+    const Vector3d c = g.frame.center(v.x(), v.y(), v.z());
+    if (c.x() < 30 && c.z() >= 10 && c.z() < 30 && c.y() < shoulder(c.x())) b[idx] = 1.f;
+  }
+  OrientationField f(g);
+  f.markBust();
+  EXPECT_EQ(f.bodyTop({12, 5, 20}), 19);  // y < 20 at x 12
+  EXPECT_EQ(f.bodyTop({34, 5, 20}), -1);
+  Vector3d dir;
+  ASSERT_TRUE(f.bodyDownhill({12, 25, 20}, dir));
+  EXPECT_GT(dir.x(), 0.99);  // downhill is +x
+  EXPECT_FALSE(f.bodyDownhill({34, 25, 20}, dir));
+
+  TraceParams p = rawParams();
+  p.bend_deg = 0;
+  p.body_test = true;
+  const Vector3d root(12, 36, 20), down(0, -1, 0);
+  std::vector<Vector3f> out;
+  EXPECT_EQ(traceStrand(f, root, down, p, out), TraceStop::Body);
+  EXPECT_GT(out.back().y(), 19);
+  EXPECT_LT(out.back().x(), 12.01);
+  p.drape_steps = 40;
+  bool draped = false, fell = false;
+  EXPECT_EQ(traceStrand(f, root, down, p, out, nullptr, nullptr, &fell, &draped), TraceStop::Fell);
+  EXPECT_TRUE(draped);
+  EXPECT_TRUE(fell);
+  for (const auto& q : out) {
+    const Vector3d c = q.cast<double>();
+    EXPECT_FALSE(f.inBody(c));
+    EXPECT_TRUE(f.insideHull(c));
+    // Over the shoulder, on it: within 2 voxels above its top.
+    if (c.x() > 12.5 && c.x() < 29.5) {
+      EXPECT_LT(c.y() - shoulder(c.x()), 2.0) << c.transpose();
+    }
+  }
+  // Past the edge it hangs beside the body, down to the hull's bottom.
+  EXPECT_GT(out.back().x(), 29.5);
+  EXPECT_LT(out.back().x(), 31.5);
+  EXPECT_LT(out.back().y(), 1);
+  EXPECT_NEAR(out.back().z(), 20, 1e-6);
+  // Too few drape steps for the 18 voxels to the edge: the body test ends it on the shoulder.
+  p.drape_steps = 5;
+  EXPECT_EQ(traceStrand(f, root, down, p, out), TraceStop::Body);
+  EXPECT_LT(out.back().x(), 17);
+
+  // Where it must not: no hair beyond the shoulder (the hull ends at its edge, x 30) ends the
+  // strand at the edge, in the hull; a flat body (no slope to slide down) ends it on top.
+  p.drape_steps = 40;
+  GridSet narrow = g;
+  for (size_t idx = 0; idx < g.frame.size(); ++idx)
+    if (g.frame.coords(idx).x() >= 30) narrow.scalars["hull"][idx] = 0.f;
+  OrientationField fn(narrow);
+  fn.markBust();
+  EXPECT_EQ(traceStrand(fn, root, down, p, out), TraceStop::Body);
+  for (const auto& q : out) EXPECT_TRUE(fn.insideHull(q.cast<double>()));
+  EXPECT_GT(out.back().y(), 10);
+  GridSet flat = g;
+  for (size_t idx = 0; idx < g.frame.size(); ++idx) {
+    const Eigen::Vector3i v = g.frame.coords(idx);
+    flat.scalars["below_bust"][idx] =
+        v.z() >= 5 && v.z() < 35 && v.x() >= 2 && v.x() < 38 && v.y() < 20;
+  }
+  OrientationField ff(flat);
+  ff.markBust();
+  EXPECT_EQ(traceStrand(ff, root, down, p, out), TraceStop::Body);
+  EXPECT_NEAR(out.back().x(), 12, 1e-6);
+  // traceStrands counts the draped strands.
+  TraceStats st;
+  traceStrands(f, {root}, {down}, p, &st);
+  EXPECT_EQ(st.draped, 1u);
+  EXPECT_EQ(st.stopped_by_fall, 1u);
+}
