@@ -133,8 +133,17 @@ nodes:
     # Every true strand, F1 @5 mm / guides under 3 cm: short 0.890 / 20 -> 0.889 / 12, bob
     # 0.893 / 13 -> 0.897 / 6, long 0.780 / 12 -> 0.783 / 3, wavy 0.751 / 11 -> 0.762 / 4;
     # guides > 2 cm out unchanged (nodes/trace/README.md, "Layer retry").
+    # And the drape (ours, issue 6): where the body test, or the depth test within 8 voxels
+    # above the body's top, would end a strand (long and wavy hair reaching the shoulders,
+    # where the hull is solid over the body), it slides down the body's top instead, one
+    # voxel above it (up to 40 steps), goes on outward and down at 45 deg for 6 voxels past
+    # the body's edge and falls straight down: the side curtains draped over the shoulders.
+    # Every true strand, F1 @5 mm: long 0.783 -> 0.813, wavy 0.762 -> 0.809, harolongo
+    # +0.0004, sintel -0.0001; short, bob and curly unchanged (same bytes); guides > 2 cm out
+    # unchanged (nodes/trace/README.md, "Drape").
     params: { slide_steps: 12, slide_below: 16, theta_max: 60, depth_max_cm: 4.25, fall_below: 30,
-              body_cm: 3.5, body_bust: true, layer_cm: 1.8, layer_ahead_cm: 6, layer_retry_cm: 6 }
+              body_cm: 3.5, body_bust: true, layer_cm: 1.8, layer_ahead_cm: 6, layer_retry_cm: 6,
+              drape_steps: 40, drape_gap: 8, drape_out: 6 }
   trim:
     type: trim
     inputs:

@@ -90,6 +90,9 @@ const NodeSpec& spec() {
         paramSpec("drape_gap", ParamType::Float, "0", 0, 1000,
                   "drape: also where the depth test would end a strand at most this many voxels "
                   "above the body's top (0 = only where the body test would)"),
+        paramSpec("drape_out", ParamType::Float, "0", 0, 1000,
+                  "drape: past the body's edge the strand goes on outward and down at 45 deg for "
+                  "this many voxels across before it falls straight down (0 = straight down)"),
         paramSpec("body_cm", ParamType::Float, "0", 0, 1000,
                   "body test (needs `pose`): a strand ends before a point below the neck, in the "
                   "columns whose lowest head voxel lies at most this many cm above the head's "
@@ -158,6 +161,7 @@ void run(NodeContext& ctx) {
   tp.fall_below = p.getFloat("fall_below");
   tp.drape_steps = static_cast<int>(p.getInt("drape_steps"));
   tp.drape_gap = p.getFloat("drape_gap");
+  tp.drape_out = p.getFloat("drape_out");
 
   if (tp.bend_deg > tp.theta_max_deg)
     ctx.warn(

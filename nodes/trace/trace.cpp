@@ -498,6 +498,8 @@ TraceStop traceOnce(const OrientationField& field, const Eigen::Vector3d& p0,
   int slides = 0;  // steps pushed back into the hair layer (depth slide)
   int drapes = 0;  // steps slid down the body's top (drape)
   bool draped = false;
+  Eigen::Vector3d drape_dir(0, 0, 0);            // the last drape step's heading
+  double off_edge = 0;                           // voxels gone outward past the body's edge
   UncertainCause streak = UncertainCause::None;  // what began the current uncertain run
   const Eigen::Vector3d down(0, -1, 0);
   bool falling = false;  // the fall: straight down, the field no longer read
@@ -520,6 +522,7 @@ TraceStop traceOnce(const OrientationField& field, const Eigen::Vector3d& p0,
     if (mask_test && masks->viewsOff(q, margin) >= params.mask_views) return 2;
     ++drapes;
     draped = true;
+    drape_dir = g;
     if (top < 0) falling = true;  // past the body's edge: the hair hangs
     p = q;
     out.push_back(p.cast<float>());
@@ -527,7 +530,12 @@ TraceStop traceOnce(const OrientationField& field, const Eigen::Vector3d& p0,
   };
   for (size_t i = 0; i < max_steps; ++i) {
     if (falling) {
-      const Eigen::Vector3d next = p + delta * down;
+      // Past the body's edge a draped strand first goes on outward at 45 deg (drape_out).
+      const bool out45 = draped && off_edge < params.drape_out;
+      const Eigen::Vector3d fall_dir =
+          out45 ? Eigen::Vector3d((drape_dir + down).normalized()) : down;
+      if (out45) off_edge += params.step / std::sqrt(2.0);
+      const Eigen::Vector3d next = p + delta * fall_dir;
       if (!field.insideHull(next) || field.insideHead(next)) {
         why = TraceStop::Fell;
         break;

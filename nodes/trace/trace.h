@@ -72,6 +72,9 @@ struct TraceParams {
   /// body's top (the hull over the shoulders is solid above the body too). 0 = only where
   /// the body test would.
   double drape_gap = 0;
+  /// Drape: past the body's edge the strand goes on outward (the last drape step's heading)
+  /// and down at 45 deg for this many voxels across before it falls straight down.
+  double drape_out = 0;
 };
 
 /// Why a strand stopped (for statistics).

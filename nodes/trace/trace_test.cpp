@@ -918,6 +918,41 @@ TEST(TraceBody, DrapeCarriesAStrandOverTheShoulderAndDownPastItsEdge) {
   ff.markBust();
   EXPECT_EQ(traceStrand(ff, root, down, p, out), TraceStop::Body);
   EXPECT_NEAR(out.back().x(), 12, 1e-6);
+  // drape_out 4: past the edge it goes on outward and down at 45 deg for 4 voxels across
+  // (the hair leaves a shoulder at a tangent), then falls.
+  p.drape_out = 4;
+  EXPECT_EQ(traceStrand(f, root, down, p, out), TraceStop::Fell);
+  EXPECT_GT(out.back().x(), 33);
+  EXPECT_LT(out.back().x(), 35.5);
+  for (const auto& q : out) EXPECT_FALSE(f.inBody(q.cast<double>()));
+  p.drape_out = 0;
+
+  // drape_gap: the hull is a thin wall (x 11..13, z 19..21) down to a solid block (y <= 24)
+  // over the shoulder: the depth test (3 voxels) ends the strand on entering the block, 5
+  // voxels above the shoulder's top (y 20 at x 12). A gap of 6 drapes it there; 2 does not.
+  GridSet wall = g;
+  for (size_t idx = 0; idx < g.frame.size(); ++idx) {
+    const Eigen::Vector3i v = g.frame.coords(idx);
+    const bool in_wall = v.x() >= 11 && v.x() <= 13 && v.z() >= 19 && v.z() <= 21;
+    if (v.y() > 24 && !in_wall) wall.scalars["hull"][idx] = 0.f;
+  }
+  OrientationField fw(wall, true);
+  fw.markBust();
+  p.depth_max = 3;
+  EXPECT_EQ(traceStrand(fw, root, down, p, out), TraceStop::Depth);
+  EXPECT_GT(out.back().y(), 23);
+  p.drape_gap = 2;
+  EXPECT_EQ(traceStrand(fw, root, down, p, out), TraceStop::Depth);
+  p.drape_gap = 6;
+  EXPECT_EQ(traceStrand(fw, root, down, p, out), TraceStop::Fell);
+  EXPECT_GT(out.back().x(), 29.5);
+  EXPECT_LT(out.back().y(), 1);
+  for (const auto& q : out) {
+    EXPECT_FALSE(fw.inBody(q.cast<double>()));
+    EXPECT_TRUE(fw.insideHull(q.cast<double>()));
+  }
+  p.drape_gap = 0;
+  p.depth_max = 0;
   // traceStrands counts the draped strands.
   TraceStats st;
   traceStrands(f, {root}, {down}, p, &st);
