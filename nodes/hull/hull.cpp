@@ -55,6 +55,24 @@ GridFrame frameForBox(const Eigen::AlignedBox3d& box, int resolution) {
   return f;
 }
 
+GridFrame snappedFrameForBox(const Eigen::AlignedBox3d& box, int resolution, int rungs) {
+  if (rungs <= 0) return frameForBox(box, resolution);
+  if (resolution < 2) throw Error("hull: resolution must be >= 2");
+  const double v0 = box.sizes().cwiseMax(1e-9).maxCoeff() / resolution;
+  GridFrame f;
+  f.voxel = std::exp2(std::round(std::log2(v0) * rungs) / rungs);
+  int n[3];
+  for (int d = 0; d < 3; ++d) {
+    const double lo = std::floor(box.min()[d] / f.voxel), hi = std::ceil(box.max()[d] / f.voxel);
+    f.origin[d] = lo * f.voxel;
+    n[d] = std::max(1, int(hi - lo) + 1);
+  }
+  f.nx = n[0];
+  f.ny = n[1];
+  f.nz = n[2];
+  return f;
+}
+
 namespace {
 // int(std::floor(x)) for pixel coordinates (|x| far below INT_MAX) without the libm call:
 // truncation rounds toward zero, one less is the floor where that rounded up.
@@ -302,7 +320,7 @@ HullResult computeHull(const std::vector<MaskView>& in_views, const HullParams& 
       (p.padding + 0.5) * tight.sizes().maxCoeff() / std::max(1, p.resolution - 2 * p.padding - 1);
   tight.min() -= Eigen::Vector3d::Constant(pad);
   tight.max() += Eigen::Vector3d::Constant(pad);
-  res.frame = frameForBox(tight, p.resolution);
+  res.frame = snappedFrameForBox(tight, p.resolution, p.snap);
   res.hull = hullOnFrame(res.frame, views, threshold, p);
   res.outer = outerVoxels(res.frame, res.hull);
   return res;

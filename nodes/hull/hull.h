@@ -46,6 +46,12 @@ struct HullParams {
   /// voting: a visual hull is built from silhouettes, and a hole in a hair silhouette is a
   /// segmentation miss (shadowed hair) more often than a gap one can see through.
   bool fill_holes = false;
+  /// Snap the final grid to a fixed lattice (ours): the voxel rounded to one of `snap`
+  /// sizes per octave and voxel centres at whole multiples of it in the world frame, so that
+  /// a mask edit that leaves the hair's box about the same leaves every voxel where it was
+  /// (the box only gains or loses border slices). 0 = off: `resolution` cells over the box,
+  /// centred on it (every mask edit shifts and rescales every voxel).
+  int snap = 0;
 };
 
 /// The mask with its holes filled: not-hair pixels not 4-connected to the image border
@@ -67,6 +73,10 @@ HullResult computeHull(const std::vector<MaskView>& views, const HullParams& par
 
 /// Cubic voxels over a box: `resolution` cells along its longest axis, grid centred on the box.
 GridFrame frameForBox(const Eigen::AlignedBox3d& box, int resolution);
+/// frameForBox's voxel rounded to the nearest of `rungs` sizes per octave (2^(m / rungs)
+/// world units) and the centres at whole multiples of it, covering the box; rungs <= 0:
+/// frameForBox.
+GridFrame snappedFrameForBox(const Eigen::AlignedBox3d& box, int resolution, int rungs);
 /// Votes: for each voxel, in how many views its centre projects onto a hair pixel (pixels
 /// outside a view's image are not hair). TBB over z slices.
 std::vector<uint8_t> countHairViews(const GridFrame& frame, const std::vector<MaskView>& views);

@@ -217,3 +217,66 @@ TEST(HullVotes, SeparableSumsAreTheProjection) {
   EXPECT_EQ(differ, 0u);
   EXPECT_GT(some, f.size() / 2);  // the frame is seen, not off every image
 }
+
+TEST(Hull, SnappedFrameIsALatticeCoveringTheBox) {
+  const Eigen::AlignedBox3d box(Eigen::Vector3d(-31.7, 12.2, -8.9),
+                                Eigen::Vector3d(40.3, 77.9, 50.1));
+  const GridFrame f = snappedFrameForBox(box, 90, 16);
+  // The voxel is one of 16 sizes per octave, within half a rung of the box's 90th.
+  const double m = std::log2(f.voxel) * 16;
+  EXPECT_NEAR(m, std::round(m), 1e-9);
+  EXPECT_NEAR(std::log2(f.voxel / (72.0 / 90)), 0, 0.5 / 16 + 1e-9);
+  for (int d = 0; d < 3; ++d) {
+    const double o = f.origin[d] / f.voxel;
+    EXPECT_NEAR(o, std::round(o), 1e-9) << d;  // centres at whole multiples of the voxel
+    const int n = d == 0 ? f.nx : d == 1 ? f.ny : f.nz;
+    EXPECT_LE(f.origin[d], box.min()[d]);
+    EXPECT_GE(f.origin[d] + (n - 1) * f.voxel, box.max()[d]);
+    EXPECT_LT(f.origin[d] + (n - 2) * f.voxel, box.max()[d]);
+  }
+  // rungs 0 is frameForBox.
+  const GridFrame g = snappedFrameForBox(box, 90, 0), h = frameForBox(box, 90);
+  EXPECT_EQ(g.voxel, h.voxel);
+  EXPECT_EQ(g.origin, h.origin);
+}
+
+TEST(Hull, SnappedGridStaysPutWhenTheHairGrows) {
+  // A sphere's silhouettes; then a small lock (a ball of radius 4 under the sphere, in every
+  // view) is added, as re-segmenting adds a missed lock: the hull's box grows by a few
+  // voxels, and every voxel of the grid centred on it moves. Snapped to the lattice, the
+  // voxels stay put: the grid gains slices below, and the hull is the same voxel for voxel
+  // away from the lock.
+  const Eigen::Vector3d c(6, -4, 3), lock = c + Eigen::Vector3d(20, -72, 0);
+  auto views = sphereViews(70, c);
+  auto edited = views;
+  for (auto& v : edited) {
+    v.mask = v.mask.clone();
+    const Eigen::Vector2d pc = v.camera.project(lock);
+    cv::circle(v.mask, cv::Point(int(std::lround(pc.x())), int(std::lround(pc.y()))), 4,
+               cv::Scalar(255), cv::FILLED);
+  }
+  HullParams p;
+  p.min_views = 5;
+  const HullResult a = computeHull(views, p), b = computeHull(edited, p);
+  EXPECT_NE(a.frame.origin, b.frame.origin);  // centred on the box: every voxel moved
+  p.snap = 16;
+  const HullResult s = computeHull(views, p), t = computeHull(edited, p);
+  EXPECT_EQ(s.frame.voxel, t.frame.voxel);
+  // The same lattice: a voxel centre of one grid is a voxel centre of the other.
+  size_t compared = 0, differ = 0;
+  for (int k = 0; k < s.frame.nz; ++k)
+    for (int j = 0; j < s.frame.ny; ++j)
+      for (int i = 0; i < s.frame.nx; ++i) {
+        const Eigen::Vector3d x = s.frame.center(i, j, k);
+        const Eigen::Vector3d u = (x - t.frame.origin) / t.frame.voxel;
+        ASSERT_NEAR((u - u.array().round().matrix()).norm(), 0, 1e-6);
+        const Eigen::Vector3i q = u.array().round().cast<int>();
+        if (!t.frame.inside(q.x(), q.y(), q.z()) || (x - lock).norm() < 20) continue;
+        ++compared;
+        differ += s.hull[s.frame.index(i, j, k)] != t.hull[t.frame.index(q.x(), q.y(), q.z())];
+      }
+  EXPECT_GT(compared, s.frame.size() / 2);
+  EXPECT_EQ(differ, 0u);
+  // The snapped hull is as good a sphere as the centred one.
+  EXPECT_NEAR(sphereIoU(s, 70, c), sphereIoU(a, 70, c), 0.01);
+}

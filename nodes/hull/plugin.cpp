@@ -39,6 +39,10 @@ const NodeSpec& spec() {
                   "empty voxels kept around the hull in the final grid"),
         boolParam("fill_holes", "false",
                   "fill each mask's holes (not-hair regions enclosed by hair) before voting"),
+        paramSpec("snap", ParamType::Int, "0", 0, 1024,
+                  "snap the grid to a fixed lattice: the voxel rounded to one of this many "
+                  "sizes per octave, voxel centres at whole multiples of it, so that a mask "
+                  "edit does not move every voxel (0 = off: the grid centred on the hair's box)"),
     };
     return n;
   }();
@@ -54,6 +58,7 @@ void run(NodeContext& ctx) {
   p.dilate = int(prm.getInt("dilate"));
   p.padding = int(prm.getInt("padding"));
   p.fill_holes = prm.getBool("fill_holes");
+  p.snap = int(prm.getInt("snap"));
 
   std::vector<MaskView> views;
   for (auto& v : readViewMasks(ctx, "hull"))
