@@ -29,6 +29,7 @@ nodes:
       mask: capture.mask
       guess: guess.guess
       face: guess.face
+    params: { dark_locks: true }   # as graphs/default.yaml
   orient2d:
     type: orient2d
     foreach: views

@@ -33,7 +33,7 @@ nodes:
       mask: capture.mask
       guess: guess.guess
       face: guess.face
-    params: { working_height: 360, iterations: 3 }
+    params: { working_height: 360, iterations: 3, dark_locks: true }  # as graphs/default.yaml
   orient2d:
     type: orient2d
     foreach: views
