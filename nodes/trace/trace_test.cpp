@@ -719,6 +719,34 @@ TEST(TraceMasks, ViewsSeeingThroughTheHeadSayNothing) {
   EXPECT_EQ(with_head.viewsOff({20, 40, 0}, 2), 1);   // above it
 }
 
+namespace {
+// The layer tests' scalp: a patch tilted 20 deg (downhill toward +z), the head below it and
+// a hull layer 1.5 voxels thick above it; as diffuse seeds them, the growth voxels of the
+// patch around o (within 6 voxels, up to 1 voxel above the scalp) hold the normal bent 45 deg
+// toward gravity, the rest of the layer the hair lying downhill along the scalp.
+struct ThinLayer {
+  Vector3d n{0, std::cos(20 * M_PI / 180), std::sin(20 * M_PI / 180)};
+  Vector3d o{24, 24, 10};
+  GridSet grid;
+  ThinLayer() {
+    const Vector3d bent = bentNormal(n, 45);
+    const Vector3d downhill(0, -n.z(), n.y());
+    grid = makeGrid(
+        48, 1,
+        [&](const Vector3d& c) { return above(c) < 1 && (c - o).norm() < 6 ? bent : downhill; },
+        [&](const Vector3d& c) { return above(c) > -6 && above(c) <= 1.5; });
+    setHead(grid, [&](const Vector3d& c) { return above(c) < 0; });
+  }
+  double above(const Vector3d& c) const { return (c - o).dot(n); }
+};
+
+double strandLength(const std::vector<Vector3f>& s) {
+  double l = 0;
+  for (size_t k = 1; k < s.size(); ++k) l += (s[k] - s[k - 1]).norm();
+  return l;
+}
+}  // namespace
+
 TEST(TraceLayer, StrandStaysInAThinLayerOverTheScalpWithTheLayerStart) {
   // A scalp patch tilted 20 deg (downhill toward +z), the head below it and a hull layer 1.5
   // voxels thick above it. As diffuse seeds them, the growth voxels of the root's scalp patch
@@ -727,18 +755,10 @@ TEST(TraceLayer, StrandStaysInAThinLayerOverTheScalpWithTheLayerStart) {
   // start the strand climbs out of the layer along the bent normal within a few steps; with the
   // layer start (layers under 3 voxels: at most atan(1.5 / 8) = 11 deg off the scalp for the first
   // 8 voxels) it stays in the layer and runs down it to the grid's edge.
-  const double h = 1, a = 20 * M_PI / 180;
-  const Vector3d n(0, std::cos(a), std::sin(a));
-  const Vector3d o(24, 24, 10);
-  const Vector3d bent = bentNormal(n, 45);
-  const Vector3d downhill(0, -std::sin(a), std::cos(a));
-  auto above = [&](const Vector3d& c) { return (c - o).dot(n); };
-  GridSet g = makeGrid(
-      48, h,
-      [&](const Vector3d& c) { return above(c) < 1 && (c - o).norm() < 6 ? bent : downhill; },
-      [&](const Vector3d& c) { return above(c) > -6 && above(c) <= 1.5; });
-  setHead(g, [&](const Vector3d& c) { return above(c) < 0; });
-  OrientationField field(g);
+  const ThinLayer L;
+  const Vector3d &n = L.n, &o = L.o;
+  auto above = [&](const Vector3d& c) { return L.above(c); };
+  OrientationField field(L.grid);
   const double t = layerAbove(field, o, n, 3);
   EXPECT_NEAR(t, 1.5, 0.5);
   EXPECT_EQ(layerAbove(field, o + 4 * n, n, 3), 0);  // outside the hull
@@ -750,11 +770,7 @@ TEST(TraceLayer, StrandStaysInAThinLayerOverTheScalpWithTheLayerStart) {
   p.layer_thin = 3;
   p.layer_ahead = 8;
   traceStrand(field, o, n, p, layer);
-  auto length = [](const std::vector<Vector3f>& s) {
-    double l = 0;
-    for (size_t k = 1; k < s.size(); ++k) l += (s[k] - s[k - 1]).norm();
-    return l;
-  };
+  auto length = strandLength;
   EXPECT_LT(length(paper), 8);
   EXPECT_GT(length(layer), 25);
   // It stays in the layer: every point but the root above the scalp and within half a voxel
@@ -781,26 +797,14 @@ TEST(TraceLayer, RetryRestartsAStubWithTheLayerStartAndKeepsALongPaperStrand) {
   // out at once (a stub). Root B, 14 voxels across the slope, sits in hair lying downhill: the
   // paper's strand runs down the layer. With the retry (layer_retry 8 voxels) A gets the layer
   // start's strand exactly and B keeps the paper's exactly, although both roots' layers are thin.
-  const double h = 1, a = 20 * M_PI / 180;
-  const Vector3d n(0, std::cos(a), std::sin(a));
-  const Vector3d o(24, 24, 10);
-  const Vector3d bent = bentNormal(n, 45);
-  const Vector3d downhill(0, -std::sin(a), std::cos(a));
-  auto above = [&](const Vector3d& c) { return (c - o).dot(n); };
-  GridSet g = makeGrid(
-      48, h,
-      [&](const Vector3d& c) { return above(c) < 1 && (c - o).norm() < 6 ? bent : downhill; },
-      [&](const Vector3d& c) { return above(c) > -6 && above(c) <= 1.5; });
-  setHead(g, [&](const Vector3d& c) { return above(c) < 0; });
-  OrientationField field(g);
+  const ThinLayer L;
+  const Vector3d &n = L.n, &o = L.o;
+  auto above = [&](const Vector3d& c) { return L.above(c); };
+  OrientationField field(L.grid);
   const Vector3d rootA = o, rootB = o + Vector3d(-14, 0, 0) + 0.5 * n;
   ASSERT_LT(layerAbove(field, rootA, n, 3), 3);
   ASSERT_LT(layerAbove(field, rootB, n, 3), 3);
-  auto length = [](const std::vector<Vector3f>& s) {
-    double l = 0;
-    for (size_t k = 1; k < s.size(); ++k) l += (s[k] - s[k - 1]).norm();
-    return l;
-  };
+  auto length = strandLength;
   auto same = [](const std::vector<Vector3f>& x, const std::vector<Vector3f>& y) {
     if (x.size() != y.size()) return false;
     for (size_t k = 0; k < x.size(); ++k)
