@@ -406,10 +406,11 @@ Eigen::Vector3d capElevation(const Eigen::Vector3d& d, const Eigen::Vector3d& n,
 }
 }  // namespace
 
-TraceStop traceStrand(const OrientationField& field, const Eigen::Vector3d& p0,
-                      const Eigen::Vector3d& n, const TraceParams& params,
-                      std::vector<Eigen::Vector3f>& out, UncertainCause* cause,
-                      const MaskSet* masks, bool* fell) {
+namespace {
+TraceStop traceOnce(const OrientationField& field, const Eigen::Vector3d& p0,
+                    const Eigen::Vector3d& n, const TraceParams& params,
+                    std::vector<Eigen::Vector3f>& out, UncertainCause* cause, const MaskSet* masks,
+                    bool* fell) {
   const double voxel = field.frame().voxel;
   const double delta = params.step * voxel;
   const double cos_max = std::cos(params.theta_max_deg * M_PI / 180.0);
@@ -569,6 +570,25 @@ TraceStop traceStrand(const OrientationField& field, const Eigen::Vector3d& p0,
     return TraceStop::Fallback;
   }
   return why;
+}
+}  // namespace
+
+TraceStop traceStrand(const OrientationField& field, const Eigen::Vector3d& p0,
+                      const Eigen::Vector3d& n, const TraceParams& params,
+                      std::vector<Eigen::Vector3f>& out, UncertainCause* cause,
+                      const MaskSet* masks, bool* fell) {
+  if (!(params.layer_thin > 0 && params.layer_retry > 0))
+    return traceOnce(field, p0, n, params, out, cause, masks, fell);
+  // Layer retry: the paper's start first; the layer start only where that strand is a stub
+  // (it climbed out of a thin layer at once), so strands the paper's start carries keep
+  // their paper shape, and their length.
+  TraceParams paper = params;
+  paper.layer_thin = 0;
+  const TraceStop why = traceOnce(field, p0, n, paper, out, cause, masks, fell);
+  double len = 0;
+  for (size_t k = 1; k < out.size(); ++k) len += (out[k] - out[k - 1]).norm();
+  if (len >= params.layer_retry * field.frame().voxel) return why;
+  return traceOnce(field, p0, n, params, out, cause, masks, fell);
 }
 
 void smoothStrand(std::vector<Eigen::Vector3f>& pts, int iterations, double alpha) {

@@ -58,6 +58,10 @@ struct TraceParams {
   /// d_{-1} everywhere).
   double layer_thin = 0;
   double layer_ahead = 4;  ///< look-ahead length L of the layer start, in voxels
+  /// Layer retry (ours): with layer_retry > 0 the layer start applies only to a root whose
+  /// paper strand (traced first, unsmoothed) is shorter than this many voxels: the start is
+  /// a second try where the paper's start fails, not a new start. 0 = every thin root.
+  double layer_retry = 0;
 };
 
 /// Why a strand stopped (for statistics).
@@ -207,7 +211,9 @@ double layerAbove(const OrientationField& field, const Eigen::Vector3d& p, const
 /// `cause` (optional) receives what began the final run of uncertain steps. With `masks`
 /// and params.mask_views > 0, the strand ends before its first point (after the root) that
 /// lies more than mask_margin voxels off the hair in mask_views or more views. `fell`
-/// (optional) receives whether the strand fell (params.fall_below).
+/// (optional) receives whether the strand fell (params.fall_below). With params.layer_retry
+/// > 0 the layer start is a retry: the paper's strand is traced first and kept unless it is
+/// shorter than layer_retry voxels (raw polyline).
 TraceStop traceStrand(const OrientationField& field, const Eigen::Vector3d& p0,
                       const Eigen::Vector3d& n, const TraceParams& params,
                       std::vector<Eigen::Vector3f>& out, UncertainCause* cause = nullptr,
