@@ -33,8 +33,8 @@ nodes:
     # the mask (the far side's, in a turned face's shadow) are added back (nodes/segment/
     # README.md, "Dark locks beside the mask"): mean mask IoU harolongo 0.844 -> 0.886, curly
     # 0.880 -> 0.902 (045 0.717 -> 0.819), long 0.916 -> 0.924. End to end (every true
-    # strand, session 12's captures, F1 @5 mm / guides > 2 cm out): harolongo 0.683 ->
-    # 0.707, curly 0.209 / 5 -> 0.212 / 1, long 0.780 -> 0.795, the others within 0.003.
+    # strand, session 12's captures, F1 @5 mm / guides > 2 cm out): harolongo 0.706 ->
+    # 0.736, curly 0.209 / 5 -> 0.212 / 1, long 0.783 -> 0.797, the others within 0.0034.
     # Long's 0.800 -> 0.776 of session 11 was the hull grid's alignment noise: over hull
     # resolutions 86-94 long's F1 spreads over 0.06 either way (nodes/trace/README.md,
     # "Grid-alignment noise").
