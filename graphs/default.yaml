@@ -148,9 +148,9 @@ nodes:
     # where the hull is solid over the body), it slides down the body's top instead, one
     # voxel above it (up to 40 steps), goes on outward and down at 45 deg for 6 voxels past
     # the body's edge and falls straight down: the side curtains draped over the shoulders.
-    # Every true strand, F1 @5 mm: long 0.783 -> 0.813, wavy 0.762 -> 0.809, harolongo
-    # +0.0004, sintel -0.0001; short, bob and curly unchanged (same bytes); guides > 2 cm out
-    # unchanged (nodes/trace/README.md, "Drape").
+    # Every true strand, F1 @5 mm (main e445e65, dark_locks on): long 0.797 -> 0.813, wavy
+    # 0.761 -> 0.809, harolongo +0.0004, sintel 0.000; short, bob and curly unchanged (same
+    # bytes); guides > 2 cm out unchanged, 0 (nodes/trace/README.md, "Drape").
     params: { slide_steps: 12, slide_below: 16, theta_max: 60, depth_max_cm: 4.25, fall_below: 30,
               body_cm: 3.5, body_bust: true, layer_cm: 1.8, layer_ahead_cm: 6, layer_retry_cm: 6,
               drape_steps: 40, drape_gap: 8, drape_out: 6 }
