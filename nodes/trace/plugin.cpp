@@ -246,6 +246,15 @@ void run(NodeContext& ctx) {
     ctx.progress(0.1, "body test: the bust's open bottom, " + std::to_string(marked) +
                           " body voxels in all");
   }
+  // Parameters that only qualify another rule: alone they would silently do nothing.
+  if (tp.drape_steps > 0 && !tp.body_test)
+    throw Error(
+        "trace: drape_steps needs the body test (body_cm or body_bust): the drape "
+        "slides down the body's top");
+  if ((tp.drape_gap > 0 || tp.drape_out > 0) && tp.drape_steps <= 0)
+    throw Error("trace: drape_gap and drape_out qualify the drape: set drape_steps too");
+  if (p.getFloat("layer_retry_cm") > 0 && !(layer_cm > 0))
+    throw Error("trace: layer_retry_cm needs layer_cm (the layer start it retries with)");
   TraceStats st;
   const auto t0 = std::chrono::steady_clock::now();
   const Strands strands = traceStrands(field, roots, normals, tp, &st, &masks);

@@ -170,6 +170,16 @@ TEST(TracePlugin, BadBodyAndHeadDepthInputsAreClearErrors) {
   ctx.setParam("layer_cm", "1.8");
   expectError({"layer_cm", "pose"});
   ctx.setParam("layer_cm", "0");
+  // Parameters that only qualify another rule are errors without it, not silently nothing.
+  ctx.setParam("layer_retry_cm", "6");
+  expectError({"layer_retry_cm", "layer_cm"});
+  ctx.setParam("layer_retry_cm", "0");
+  ctx.setParam("drape_steps", "40");
+  expectError({"drape_steps", "body"});
+  ctx.setParam("drape_steps", "0");
+  ctx.setParam("drape_gap", "8");
+  expectError({"drape_gap", "drape_steps"});
+  ctx.setParam("drape_gap", "0");
 
   // A head depth file that lacks a mask's view, or was made for another camera of it.
   const cv::Mat mask(32, 32, CV_8U, cv::Scalar(255));
