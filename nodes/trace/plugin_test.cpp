@@ -158,28 +158,26 @@ TEST(TracePlugin, BadBodyAndHeadDepthInputsAreClearErrors) {
     }
     EXPECT_FALSE(fs::exists(ctx.output("strands")));  // nothing written on an error
   };
-  // The body test is measured in template cm: without a pose it is an error, not a guess.
-  ctx.setParam("body_cm", "3.5");
-  expectError({"body_cm", "pose"});
-  ctx.setParam("body_cm", "0");
-  // The bust test reads diffuse's below_bust: a grid without it is an error too.
-  ctx.setParam("body_bust", "true");
-  expectError({"body_bust", "below_bust"});
-  ctx.setParam("body_bust", "false");
-  // So is the layer start.
-  ctx.setParam("layer_cm", "1.8");
-  expectError({"layer_cm", "pose"});
-  ctx.setParam("layer_cm", "0");
-  // Parameters that only qualify another rule are errors without it, not silently nothing.
-  ctx.setParam("layer_retry_cm", "6");
-  expectError({"layer_retry_cm", "layer_cm"});
-  ctx.setParam("layer_retry_cm", "0");
-  ctx.setParam("drape_steps", "40");
-  expectError({"drape_steps", "body"});
-  ctx.setParam("drape_steps", "0");
-  ctx.setParam("drape_gap", "8");
-  expectError({"drape_gap", "drape_steps"});
-  ctx.setParam("drape_gap", "0");
+  // Each alone is an error naming the parameter and what it lacks, not a guess: the body test
+  // and the layer start are measured in template cm (without a pose there is no scale), the
+  // bust test reads diffuse's below_bust, and parameters that only qualify another rule would
+  // otherwise silently do nothing.
+  const struct {
+    const char *param, *value, *off;
+    std::vector<std::string> words;
+  } alone[] = {
+      {"body_cm", "3.5", "0", {"body_cm", "pose"}},
+      {"body_bust", "true", "false", {"body_bust", "below_bust"}},
+      {"layer_cm", "1.8", "0", {"layer_cm", "pose"}},
+      {"layer_retry_cm", "6", "0", {"layer_retry_cm", "layer_cm"}},
+      {"drape_steps", "40", "0", {"drape_steps", "body"}},
+      {"drape_gap", "8", "0", {"drape_gap", "drape_steps"}},
+  };
+  for (const auto& a : alone) {
+    ctx.setParam(a.param, a.value);
+    expectError(a.words);
+    ctx.setParam(a.param, a.off);
+  }
 
   // A head depth file that lacks a mask's view, or was made for another camera of it.
   const cv::Mat mask(32, 32, CV_8U, cv::Scalar(255));
