@@ -147,6 +147,12 @@ cv::Mat dropSkinMixes(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues&
 /// Only adds.
 cv::Mat addDarkLocks(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues& cues);
 
+/// Drops the mask's outlines: components apart from the largest whose holes, filled, make
+/// them more than 1.5 times their area (rings round a dark shape: straps, a shadowed hollow
+/// of the shoulders, whose edges the texture cue took for hair), unless `keep` (may be
+/// empty: the user's hair) touches them. Only removes.
+cv::Mat dropOutlines(const cv::Mat& mask, const cv::Mat& keep);
+
 /// Whether a face can show in a view at this azimuth (degrees): within 90 deg of the front.
 bool faceMayShow(double azimuth_deg);
 

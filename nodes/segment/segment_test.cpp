@@ -340,6 +340,29 @@ cv::Vec3b shade(const cv::Vec3b& c, double s) {
 // lightness quartile and has the saturation of the hair's shadows. Shaded skin as dark beside
 // it (less saturated), a dark shirt (another hue), a dark lock off the mask and the backdrop
 // stay out, and so does what the user marked not hair.
+TEST(Segment, OutlinesApartFromTheHairAreDropped) {
+  cv::Mat mask(200, 200, CV_8U, cv::Scalar(0));
+  mask(cv::Rect(10, 10, 100, 60)).setTo(255);  // the hair, the largest component
+  cv::Mat ring = mask.clone() * 0;
+  ring(cv::Rect(20, 120, 40, 40)).setTo(255);  // a ring round a dark shape: 700 px, 1600 filled
+  ring(cv::Rect(25, 125, 30, 30)).setTo(0);
+  mask |= ring;
+  mask(cv::Rect(120, 120, 30, 30)).setTo(255);  // a lock with a small hole: 875 px, 900 filled
+  mask(cv::Rect(130, 130, 5, 5)).setTo(0);
+  mask(cv::Rect(140, 20, 40, 40)).setTo(255);  // a ring as large as the hair's holes allow...
+  mask(cv::Rect(144, 24, 32, 32)).setTo(0);
+  mask(cv::Rect(30, 30, 60, 20)).setTo(0);  // ...and a hole in the largest: never dropped
+  cv::Mat keep(mask.size(), CV_8U, cv::Scalar(0));
+  keep.at<uint8_t>(22, 142) = 255;  // the user's hair stroke on the second ring
+  const cv::Mat out = dropOutlines(mask, keep);
+  EXPECT_EQ(cv::countNonZero(out(cv::Rect(20, 120, 40, 40))), 0);            // the ring: dropped
+  EXPECT_EQ(cv::countNonZero(out(cv::Rect(120, 120, 30, 30))), 875);         // the lock: kept
+  EXPECT_EQ(cv::countNonZero(out(cv::Rect(140, 20, 40, 40))), 1600 - 1024);  // stroked: kept
+  EXPECT_EQ(cv::countNonZero(out(cv::Rect(10, 10, 100, 60))), 6000 - 1200);  // the hair: kept
+  // Without the stroke the second ring goes too; an empty keep is allowed.
+  EXPECT_EQ(cv::countNonZero(dropOutlines(mask, cv::Mat())(cv::Rect(140, 20, 40, 40))), 0);
+}
+
 TEST(Segment, DarkLocksBesideTheMaskAreAdded) {
   const int W = 240, H = 200;
   const cv::Vec3b bg = kMixBackdrop, hair = kMixHair, skin = kMixSkin, shirt(60, 30, 20);
