@@ -336,44 +336,38 @@ std::vector<uint8_t> belowOpenBottom(const GridFrame& f, const TriMesh& mesh) {
   std::vector<int> crossings(columns, 0);
   std::vector<double> lowest(columns, std::numeric_limits<double>::infinity());
   const double ox = 0.0123 * f.voxel, oz = 0.0371 * f.voxel;
-  for (auto fh : mesh.faces()) {
-    Eigen::Vector3d v[3];
-    int c = 0;
-    for (auto vh : mesh.fv_range(fh)) {
-      if (c == 3) break;
-      const auto& q = mesh.point(vh);
-      v[c++] = Eigen::Vector3d(q[0], q[1], q[2]);
-    }
-    if (c != 3) continue;
-    // Signed area in the x-z plane; a wall (zero area) is never crossed by a vertical line.
-    const double area = (v[1].x() - v[0].x()) * (v[2].z() - v[0].z()) -
-                        (v[2].x() - v[0].x()) * (v[1].z() - v[0].z());
-    if (!(std::abs(area) > 1e-12)) continue;
-    const double lo_x = std::min({v[0].x(), v[1].x(), v[2].x()});
-    const double hi_x = std::max({v[0].x(), v[1].x(), v[2].x()});
-    const double lo_z = std::min({v[0].z(), v[1].z(), v[2].z()});
-    const double hi_z = std::max({v[0].z(), v[1].z(), v[2].z()});
-    const int i0 = std::max(0, int(std::ceil((lo_x - ox - f.origin.x()) / f.voxel)));
-    const int i1 = std::min(f.nx - 1, int(std::floor((hi_x - ox - f.origin.x()) / f.voxel)));
-    const int k0 = std::max(0, int(std::ceil((lo_z - oz - f.origin.z()) / f.voxel)));
-    const int k1 = std::min(f.nz - 1, int(std::floor((hi_z - oz - f.origin.z()) / f.voxel)));
-    for (int k = k0; k <= k1; ++k)
-      for (int i = i0; i <= i1; ++i) {
-        const double x = f.origin.x() + i * f.voxel + ox, z = f.origin.z() + k * f.voxel + oz;
-        // Barycentric weights in the x-z plane.
-        const double w1 =
-            ((x - v[0].x()) * (v[2].z() - v[0].z()) - (v[2].x() - v[0].x()) * (z - v[0].z())) /
-            area;
-        const double w2 =
-            ((v[1].x() - v[0].x()) * (z - v[0].z()) - (x - v[0].x()) * (v[1].z() - v[0].z())) /
-            area;
-        const double w0 = 1 - w1 - w2;
-        if (w0 < 0 || w1 < 0 || w2 < 0) continue;
-        const size_t col = size_t(k) * f.nx + i;
-        ++crossings[col];
-        lowest[col] = std::min(lowest[col], w0 * v[0].y() + w1 * v[1].y() + w2 * v[2].y());
-      }
-  }
+  forTriangles(
+      mesh, [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+        const Eigen::Vector3d v[3] = {a, b, c};
+        // Signed area in the x-z plane; a wall (zero area) is never crossed by a vertical line.
+        const double area = (v[1].x() - v[0].x()) * (v[2].z() - v[0].z()) -
+                            (v[2].x() - v[0].x()) * (v[1].z() - v[0].z());
+        if (!(std::abs(area) > 1e-12)) return;
+        const double lo_x = std::min({v[0].x(), v[1].x(), v[2].x()});
+        const double hi_x = std::max({v[0].x(), v[1].x(), v[2].x()});
+        const double lo_z = std::min({v[0].z(), v[1].z(), v[2].z()});
+        const double hi_z = std::max({v[0].z(), v[1].z(), v[2].z()});
+        const int i0 = std::max(0, int(std::ceil((lo_x - ox - f.origin.x()) / f.voxel)));
+        const int i1 = std::min(f.nx - 1, int(std::floor((hi_x - ox - f.origin.x()) / f.voxel)));
+        const int k0 = std::max(0, int(std::ceil((lo_z - oz - f.origin.z()) / f.voxel)));
+        const int k1 = std::min(f.nz - 1, int(std::floor((hi_z - oz - f.origin.z()) / f.voxel)));
+        for (int k = k0; k <= k1; ++k)
+          for (int i = i0; i <= i1; ++i) {
+            const double x = f.origin.x() + i * f.voxel + ox, z = f.origin.z() + k * f.voxel + oz;
+            // Barycentric weights in the x-z plane.
+            const double w1 =
+                ((x - v[0].x()) * (v[2].z() - v[0].z()) - (v[2].x() - v[0].x()) * (z - v[0].z())) /
+                area;
+            const double w2 =
+                ((v[1].x() - v[0].x()) * (z - v[0].z()) - (x - v[0].x()) * (v[1].z() - v[0].z())) /
+                area;
+            const double w0 = 1 - w1 - w2;
+            if (w0 < 0 || w1 < 0 || w2 < 0) continue;
+            const size_t col = size_t(k) * f.nx + i;
+            ++crossings[col];
+            lowest[col] = std::min(lowest[col], w0 * v[0].y() + w1 * v[1].y() + w2 * v[2].y());
+          }
+      });
   std::vector<uint8_t> below(f.size(), 0);
   for (int k = 0; k < f.nz; ++k)
     for (int i = 0; i < f.nx; ++i) {
