@@ -442,6 +442,12 @@ double layerAbove(const OrientationField& field, const Eigen::Vector3d& p, const
 }
 
 namespace {
+double polylineLength(const std::vector<Eigen::Vector3f>& s) {
+  double l = 0;
+  for (size_t k = 1; k < s.size(); ++k) l += (s[k] - s[k - 1]).norm();
+  return l;
+}
+
 /// d with its elevation off the plane normal to the unit n at most the angle whose sine is
 /// sin_max, its azimuth kept (that of `fallback` where d is along n).
 Eigen::Vector3d capElevation(const Eigen::Vector3d& d, const Eigen::Vector3d& n, double sin_max,
@@ -684,9 +690,12 @@ TraceStop traceStrand(const OrientationField& field, const Eigen::Vector3d& p0,
   TraceParams paper = params;
   paper.layer_thin = 0;
   const TraceStop why = traceOnce(field, p0, n, paper, out, cause, masks, fell, draped);
-  double len = 0;
-  for (size_t k = 1; k < out.size(); ++k) len += (out[k] - out[k - 1]).norm();
-  if (len >= params.layer_retry * field.frame().voxel) return why;
+  if (polylineLength(out) >= params.layer_retry * field.frame().voxel) return why;
+  // A root whose layer is not thin would get the paper's start again: no second trace.
+  if (n.norm() > 1e-12) {
+    const double t = layerAbove(field, p0, n.normalized(), params.layer_thin);
+    if (!(t > 0 && t < params.layer_thin)) return why;
+  }
   return traceOnce(field, p0, n, params, out, cause, masks, fell, draped);
 }
 
@@ -775,8 +784,7 @@ Strands traceStrands(const OrientationField& field, const std::vector<Eigen::Vec
         stats->ended_without_field += cause[i] == UncertainCause::NoField;
       }
       if (!field.insideHull(roots[i])) ++stats->roots_outside_hull;
-      double len = 0;
-      for (size_t k = 1; k < lines[i].size(); ++k) len += (lines[i][k] - lines[i][k - 1]).norm();
+      const double len = polylineLength(lines[i]);
       sum += len;
       stats->max_length = std::max(stats->max_length, len);
     }
