@@ -37,8 +37,9 @@ constexpr int kCoveragePasses = 2;
 constexpr double kMaxSmoothDetail = 2.0;
 // Colour check against the user's strokes (tuned on the synthetic curly capture, see README).
 constexpr float kColourGate = 3.0f;  ///< "near" a colour model: within 3 cluster spreads
-constexpr double kOutlineFill =
-    1.5;  ///< an island whose holes fill half its area more is an outline
+/// A mask island whose holes, filled, make it more than this many times its area is an
+/// outline round a dark shape, not hair (dropIslands).
+constexpr double kOutlineFill = 1.5;
 constexpr double kColourOverlap = 0.1;  ///< max share of one stroke kind near the other's model
 constexpr int kColourMinSamples = 200;  ///< fewer stroke pixels of either kind: no check
 // Neck and chest under the face box (tuned on the synthetic long, wavy and curly captures).
@@ -634,26 +635,32 @@ cv::Mat addStrandsOverBackdrop(const cv::Mat& bgr, const cv::Mat& mask, const St
   return out;
 }
 
-/// Outlines are not hair: a mask component apart from the largest whose holes are larger than
-/// itself (a ring round a dark shape: a strap, a shadowed hollow of the shoulders, whose
-/// edges the texture cue takes for hair) is dropped, unless the user marked it hair.
-cv::Mat dropOutlines(const cv::Mat& mask, const cv::Mat& keep) {
-  cv::Mat out = mask >= 128;
+cv::Mat dropIslands(const cv::Mat& mask, const cv::Mat& keep, double min_fraction) {
   cv::Mat labels, stats, centroids;
-  const int n = cv::connectedComponentsWithStats(out, labels, stats, centroids, 8, CV_32S);
-  if (n <= 2) return out;
-  int largest = 1;
-  for (int i = 2; i < n; ++i)
-    if (stats.at<int>(i, cv::CC_STAT_AREA) > stats.at<int>(largest, cv::CC_STAT_AREA)) largest = i;
+  const int n = cv::connectedComponentsWithStats(mask >= 128, labels, stats, centroids, 8, CV_32S);
+  int largest = 0;  // label; 0: no component
+  for (int i = 1; i < n; ++i)
+    if (!largest || stats.at<int>(i, cv::CC_STAT_AREA) > stats.at<int>(largest, cv::CC_STAT_AREA))
+      largest = i;
+  std::vector<uint8_t> kept(size_t(std::max(n, 1)), 0);
   for (int i = 1; i < n; ++i) {
-    if (i == largest) continue;
+    const int area = stats.at<int>(i, cv::CC_STAT_AREA);
+    if (i == largest) {
+      kept[size_t(i)] = 1;
+      continue;
+    }
+    if (area < min_fraction * stats.at<int>(largest, cv::CC_STAT_AREA)) continue;  // a speck
+    kept[size_t(i)] = 1;
     const cv::Rect box(stats.at<int>(i, cv::CC_STAT_LEFT), stats.at<int>(i, cv::CC_STAT_TOP),
                        stats.at<int>(i, cv::CC_STAT_WIDTH), stats.at<int>(i, cv::CC_STAT_HEIGHT));
     const cv::Mat comp = labels(box) == i;
-    if (!keep.empty() && cv::countNonZero(keep(box) & comp) > 0) continue;
-    const int area = stats.at<int>(i, cv::CC_STAT_AREA);
-    if (cv::countNonZero(fillHoles(comp)) > kOutlineFill * area) out(box).setTo(0, comp);
+    if (!keep.empty() && cv::countNonZero(keep(box) & comp) > 0) continue;  // the user's hair
+    if (cv::countNonZero(fillHoles(comp)) > kOutlineFill * area) kept[size_t(i)] = 0;
   }
+  cv::Mat out(mask.size(), CV_8U);
+  for (int y = 0; y < mask.rows; ++y)
+    for (int x = 0; x < mask.cols; ++x)
+      out.at<uint8_t>(y, x) = kept[size_t(labels.at<int>(y, x))] ? 255 : 0;
   return out;
 }
 
@@ -1286,10 +1293,9 @@ SegmentResult segmentHair(const cv::Mat& bgr, const StrokeLabels& labels,
     // saturation of the hair's shadows is added back.
     if (options.dark_locks) mask = addDarkLocks(bgr, mask, cues);
   }
-  // Outlines of dark shapes apart from the hair (straps, shadowed hollows) are not hair.
-  mask = dropOutlines(mask, trimap == cv::GC_FGD);
-  // Specks far from the hair are GrabCut noise; hair's own holes stay.
-  mask = keepLargeComponents(mask, 0.02);
+  // Specks far from the hair are GrabCut noise, and outlines of dark shapes apart from it
+  // (straps, shadowed hollows) are not hair; hair's own holes stay.
+  mask = dropIslands(mask, trimap == cv::GC_FGD, 0.02);
   res.mask = mask;
   return res;
 }

@@ -147,11 +147,12 @@ cv::Mat dropSkinMixes(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues&
 /// Only adds.
 cv::Mat addDarkLocks(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues& cues);
 
-/// Drops the mask's outlines: components apart from the largest whose holes, filled, make
-/// them more than 1.5 times their area (rings round a dark shape: straps, a shadowed hollow
-/// of the shoulders, whose edges the texture cue took for hair), unless `keep` (may be
-/// empty: the user's hair) touches them. Only removes.
-cv::Mat dropOutlines(const cv::Mat& mask, const cv::Mat& keep);
+/// The mask's islands that are not hair: components apart from the largest that are smaller
+/// than `min_fraction` of it (specks), or whose holes, filled, make them more than 1.5 times
+/// their area (outlines: rings round a dark shape, straps, a shadowed hollow of the
+/// shoulders, whose edges the texture cue took for hair) unless `keep` (may be empty: the
+/// user's hair) touches them, are dropped. Only removes; returns a 0 / 255 mask.
+cv::Mat dropIslands(const cv::Mat& mask, const cv::Mat& keep, double min_fraction);
 
 /// Whether a face can show in a view at this azimuth (degrees): within 90 deg of the front.
 bool faceMayShow(double azimuth_deg);

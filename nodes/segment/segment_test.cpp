@@ -354,13 +354,20 @@ TEST(Segment, OutlinesApartFromTheHairAreDropped) {
   mask(cv::Rect(30, 30, 60, 20)).setTo(0);  // ...and a hole in the largest: never dropped
   cv::Mat keep(mask.size(), CV_8U, cv::Scalar(0));
   keep.at<uint8_t>(22, 142) = 255;  // the user's hair stroke on the second ring
-  const cv::Mat out = dropOutlines(mask, keep);
+  const cv::Mat out = dropIslands(mask, keep, 0);
   EXPECT_EQ(cv::countNonZero(out(cv::Rect(20, 120, 40, 40))), 0);            // the ring: dropped
   EXPECT_EQ(cv::countNonZero(out(cv::Rect(120, 120, 30, 30))), 875);         // the lock: kept
   EXPECT_EQ(cv::countNonZero(out(cv::Rect(140, 20, 40, 40))), 1600 - 1024);  // stroked: kept
   EXPECT_EQ(cv::countNonZero(out(cv::Rect(10, 10, 100, 60))), 6000 - 1200);  // the hair: kept
   // Without the stroke the second ring goes too; an empty keep is allowed.
-  EXPECT_EQ(cv::countNonZero(dropOutlines(mask, cv::Mat())(cv::Rect(140, 20, 40, 40))), 0);
+  EXPECT_EQ(cv::countNonZero(dropIslands(mask, cv::Mat(), 0)(cv::Rect(140, 20, 40, 40))), 0);
+  // Specks under min_fraction of the largest go too, stroked or not; the largest never.
+  cv::Mat speck = mask.clone();
+  speck(cv::Rect(180, 180, 5, 5)).setTo(255);
+  keep.at<uint8_t>(182, 182) = 255;
+  const cv::Mat no_specks = dropIslands(speck, keep, 0.02);
+  EXPECT_EQ(cv::countNonZero(no_specks(cv::Rect(180, 180, 5, 5))), 0);
+  EXPECT_EQ(cv::countNonZero(no_specks(cv::Rect(120, 120, 30, 30))), 875);
 }
 
 TEST(Segment, DarkLocksBesideTheMaskAreAdded) {
