@@ -196,13 +196,20 @@ void run(NodeContext& ctx) {
   meshRoots(mesh, roots, normals);
   ctx.progress(0.1, "tracing " + std::to_string(roots.size()) + " strands");
 
+  // The rules measured in template cm go through the pose's scale (read once).
+  double pose_scale = 0;
+  auto poseScale = [&](const char* param) {
+    if (!ctx.hasInput("pose"))
+      throw Error(std::string("trace: ") + param +
+                  " needs the `pose` input (template cm -> world)");
+    if (!(pose_scale > 0)) pose_scale = readPose(ctx.input("pose")).scale;
+    return pose_scale;
+  };
   const double depth_cm = p.getFloat("depth_max_cm");
   if (depth_cm > 0) {
-    if (!ctx.hasInput("pose"))
-      throw Error("trace: depth_max_cm needs the `pose` input (template cm -> world)");
     // The world frame is in image pixels (the pose's scale of them make a template cm); the
     // grid spans the hair's box, so its voxel is larger on long hair than on short.
-    const double scale = readPose(ctx.input("pose")).scale;
+    const double scale = poseScale("depth_max_cm");
     tp.depth_max = depth_cm * scale / grids.frame.voxel;
     char m[160];
     std::snprintf(m, sizeof m, "depth test: %.2f cm = %.2f voxels of %.3f cm", depth_cm,
@@ -211,9 +218,7 @@ void run(NodeContext& ctx) {
   }
   const double layer_cm = p.getFloat("layer_cm");
   if (layer_cm > 0) {
-    if (!ctx.hasInput("pose"))
-      throw Error("trace: layer_cm needs the `pose` input (template cm -> world)");
-    const double scale = readPose(ctx.input("pose")).scale;
+    const double scale = poseScale("layer_cm");
     tp.layer_thin = layer_cm * scale / grids.frame.voxel;
     tp.layer_ahead = p.getFloat("layer_ahead_cm") * scale / grids.frame.voxel;
     tp.layer_retry = p.getFloat("layer_retry_cm") * scale / grids.frame.voxel;
@@ -226,9 +231,7 @@ void run(NodeContext& ctx) {
   OrientationField field(grids, tp.depth_max > 0);
   const double body_cm = p.getFloat("body_cm");
   if (body_cm > 0) {
-    if (!ctx.hasInput("pose"))
-      throw Error("trace: body_cm needs the `pose` input (template cm -> world)");
-    const double rise = body_cm * readPose(ctx.input("pose")).scale / grids.frame.voxel;
+    const double rise = body_cm * poseScale("body_cm") / grids.frame.voxel;
     const size_t marked = field.markBody(rise, static_cast<int>(p.getInt("body_grow")));
     tp.body_test = true;
     char m[160];
