@@ -53,7 +53,7 @@ void run(NodeContext& ctx) {
   ctx.progress(1.0);
 }
 
-const NodeDescriptor kDescriptor{kAbiVersion, "guess", 1, &spec, &run};
+const NodeDescriptor kDescriptor{kAbiVersion, "guess", 2, &spec, &run};
 
 }  // namespace
 

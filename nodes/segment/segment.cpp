@@ -45,6 +45,9 @@ constexpr int kColourMinSamples = 200;  ///< fewer stroke pixels of either kind:
 // Neck and chest under the face box (tuned on the synthetic long, wavy and curly captures).
 constexpr double kNeckCore = 0.3;    ///< this share of the box's width off each side: the neck
 constexpr double kCrownRows = 0.15;  ///< the crown's hair samples: above this share of the box
+/// The neck's lit veil is definitely not hair only this far (px) from the backdrop: nearer,
+/// a turned face's far-side lock hangs behind the jaw (curly 315).
+constexpr float kNeckBackdropGap = 60.0f;
 // Off-hair chromaticity where no face was found (tuned on the synthetic captures).
 constexpr double kCrownShare = 0.1;       ///< crown: this top share of the silhouette's rows
 constexpr double kOffHairMinArea = 0.01;  ///< regions under this share of the image stay
@@ -265,8 +268,15 @@ cv::Mat weightedMean(const cv::Mat& img, const cv::Mat& weight, int radius, cv::
 /// hair and GrabCut's hair model learnt their colours (long hair's front views: 16-33 % of
 /// the true hair extra). Under the face box, its middle (`kNeckCore` of its width off each
 /// side) starts probably not hair; the rest of its width only where the colour is far from
-/// the hair's above the face (locks of the far side hang there in turned views).
-void markNeckAndChest(const cv::Mat& lab, const cv::Rect& face, cv::Mat& trimap) {
+/// the hair's above the face (locks of the far side hang there in turned views). In the
+/// middle, what is lighter than the crown's median lightness and farther than
+/// `kNeckBackdropGap` from the backdrop is the neck's skin through a veil of strands, and
+/// definitely not hair: left probable, GrabCut's hair model took the lit veil from the
+/// probable hair beside it and with it the whole neck (long 000: 14.8 % of the true hair
+/// extra). A darker pixel can be a lock in the face's shadow, one near the backdrop the far
+/// side's lock behind a turned face's jaw: those stay probable.
+void markNeckAndChest(const cv::Mat& lab, const cv::Rect& face, const cv::Mat& backdrop,
+                      cv::Mat& trimap) {
   const int W = trimap.cols, H = trimap.rows;
   // The hair's colours: the textured pixels of the crown, above the face's top rows.
   std::vector<cv::Vec3f> crown;
@@ -277,6 +287,19 @@ void markNeckAndChest(const cv::Mat& lab, const cv::Rect& face, cv::Mat& trimap)
     for (int x = cx0; x < cx1; ++x)
       if (trimap.at<uint8_t>(y, x) == cv::GC_PR_FGD) crown.push_back(lab.at<cv::Vec3f>(y, x));
   const ColourModel hair = fitColours(crown, 5, 2.5f);
+  std::vector<float> crown_light;
+  for (const cv::Vec3f& c : crown) crown_light.push_back(c[0]);
+  float lit = 1e30f;  // no crown: no veil test
+  if (!crown_light.empty()) {
+    std::nth_element(crown_light.begin(), crown_light.begin() + crown_light.size() / 2,
+                     crown_light.end());
+    lit = crown_light[crown_light.size() / 2];
+  }
+  cv::Mat to_backdrop;
+  if (backdrop.empty())
+    to_backdrop = cv::Mat(trimap.size(), CV_32F, cv::Scalar(1e9f));
+  else
+    cv::distanceTransform(~backdrop, to_backdrop, cv::DIST_L2, 3);
   const int x0 = std::max(0, face.x), x1 = std::min(W, face.br().x);
   const double core0 = face.x + kNeckCore * face.width,
                core1 = face.br().x - kNeckCore * face.width;
@@ -285,7 +308,10 @@ void markNeckAndChest(const cv::Mat& lab, const cv::Rect& face, cv::Mat& trimap)
       uint8_t& t = trimap.at<uint8_t>(y, x);
       if (t != cv::GC_PR_FGD) continue;
       const bool core = x >= core0 && x < core1;
-      if (core || (!hair.empty() && hair.distance(lab.at<cv::Vec3f>(y, x)) > kColourGate))
+      if (core && lab.at<cv::Vec3f>(y, x)[0] > lit &&
+          to_backdrop.at<float>(y, x) >= kNeckBackdropGap)
+        t = cv::GC_BGD;
+      else if (core || (!hair.empty() && hair.distance(lab.at<cv::Vec3f>(y, x)) > kColourGate))
         t = cv::GC_PR_BGD;
     }
 }
@@ -1096,7 +1122,7 @@ cv::Mat autoTrimap(const cv::Mat& bgr, bool* face_found, cv::Rect* face_out, cv:
           uint8_t& t = trimap.at<uint8_t>(y, x);
           if (t == cv::GC_PR_FGD) t = cv::GC_PR_BGD;
         }
-    markNeckAndChest(lab, face, trimap);
+    markNeckAndChest(lab, face, ~sil & (bgdist < 3.0f), trimap);
   } else {
     markOffHairChroma(lab, sil_top, sil_bottom, trimap);
   }

@@ -89,6 +89,16 @@ cv::Mat autoTrimap(const cv::Mat& bgr, bool* face_found = nullptr, cv::Rect* fac
                    cv::Mat* support = nullptr, bool find_face = true, cv::Mat* backdrop = nullptr,
                    cv::Mat* silhouette = nullptr);
 
+namespace detail {
+/// The automatic guess's labels under the detected `face` (`lab`: the photo in Lab, as
+/// bgrToLab gives it): probable hair there becomes probably not hair in the neck's middle
+/// and where its colour is far from the crown's hair; in the middle, what is lighter than the
+/// crown's median and at least 60 px from `backdrop` (may be empty: none) definitely not hair
+/// (the neck's skin through a veil of strands). See README, "The neck through a veil".
+void markNeckAndChest(const cv::Mat& lab, const cv::Rect& face, const cv::Mat& backdrop,
+                      cv::Mat& trimap);
+}  // namespace detail
+
 /// The automatic first guess of one photo (autoTrimap's outputs). It depends on the photo
 /// alone, so the `guess` node makes it once per photo and a rerun after new strokes reads it
 /// back instead of searching the face and the silhouette again.

@@ -340,6 +340,46 @@ cv::Vec3b shade(const cv::Vec3b& c, double s) {
 // lightness quartile and has the saturation of the hair's shadows. Shaded skin as dark beside
 // it (less saturated), a dark shirt (another hue), a dark lock off the mask and the backdrop
 // stay out, and so does what the user marked not hair.
+// The neck's middle under the face box, seen through a veil of strands: probable hair there
+// lighter than the crown's median and far from the backdrop becomes definitely not hair (left
+// probable, GrabCut's hair model took the lit veil and the whole neck with it: long 000); a
+// dark lock there, the veil near the backdrop (a far-side lock behind a turned face's jaw)
+// and the probable hair beside the middle are not made definite.
+TEST(Segment, NeckThroughAVeilIsDefinitelyNotHair) {
+  const int W = 200, H = 260;
+  const cv::Rect face(60, 40, 80, 80);  // middle (0.3 of its width off each side): x 84-115
+  cv::Mat lab(H, W, CV_32FC3, cv::Scalar(70, 8, 12));  // skin
+  cv::Mat trimap(H, W, CV_8U, cv::Scalar(cv::GC_PR_BGD));
+  auto paint = [&](const cv::Rect& r, float l, uint8_t label) {
+    for (int y = r.y; y < r.br().y; ++y)
+      for (int x = r.x; x < r.br().x; ++x) {
+        const float n = float((x * 7 + y * 3) % 5) - 2.0f;  // a spread for the colour model
+        lab.at<cv::Vec3f>(y, x) = cv::Vec3f(l + n, 5.0f + 0.3f * n, 14.0f + 0.5f * n);
+        trimap.at<uint8_t>(y, x) = label;
+      }
+  };
+  paint(cv::Rect(30, 0, 140, 50), 40, cv::GC_PR_FGD);   // the crown's hair, median L 40
+  paint(cv::Rect(60, 130, 80, 60), 62, cv::GC_PR_FGD);  // the lit veil under the face box
+  paint(cv::Rect(60, 200, 80, 40), 30, cv::GC_PR_FGD);  // a dark lock under it
+  const cv::Mat start = trimap.clone();
+  const cv::Rect veil_core(84, 130, 32, 60), lock_core(84, 200, 32, 40);
+  const cv::Mat far_backdrop = cv::Mat::zeros(H, W, CV_8U);  // no backdrop near
+  detail::markNeckAndChest(lab, face, far_backdrop, trimap);
+  EXPECT_EQ(cv::countNonZero(trimap(veil_core) == cv::GC_BGD), veil_core.area());
+  EXPECT_EQ(cv::countNonZero(trimap(lock_core) == cv::GC_PR_BGD), lock_core.area());
+  // Definite only in the middle: beside it the veil is at most probably not hair.
+  cv::Mat outside = cv::Mat(H, W, CV_8U, cv::Scalar(255));
+  outside(veil_core).setTo(0);
+  EXPECT_EQ(cv::countNonZero((trimap == cv::GC_BGD) & outside), 0);
+  // The backdrop within 60 px of the middle: the veil there stays probable.
+  cv::Mat near_backdrop = cv::Mat::zeros(H, W, CV_8U);
+  near_backdrop(cv::Rect(0, 0, 60, H)).setTo(255);  // 25-56 px from the middle
+  trimap = start.clone();
+  detail::markNeckAndChest(lab, face, near_backdrop, trimap);
+  EXPECT_EQ(cv::countNonZero(trimap == cv::GC_BGD), 0);
+  EXPECT_EQ(cv::countNonZero(trimap(veil_core) == cv::GC_PR_BGD), veil_core.area());
+}
+
 TEST(Segment, OutlinesApartFromTheHairAreDropped) {
   cv::Mat mask(200, 200, CV_8U, cv::Scalar(0));
   mask(cv::Rect(10, 10, 100, 60)).setTo(255);  // the hair, the largest component
