@@ -40,6 +40,9 @@ constexpr float kColourGate = 3.0f;  ///< "near" a colour model: within 3 cluste
 /// A mask island whose holes, filled, make it more than this many times its area is an
 /// outline round a dark shape, not hair (dropIslands).
 constexpr double kOutlineFill = 1.5;
+/// An island farther than this share of the hair's size (its box's longer side) from the
+/// largest component is not hair (dropIslands).
+constexpr double kIslandGap = 0.3;
 constexpr double kColourOverlap = 0.1;  ///< max share of one stroke kind near the other's model
 constexpr int kColourMinSamples = 200;  ///< fewer stroke pixels of either kind: no check
 // Neck and chest under the face box (tuned on the synthetic long, wavy and curly captures).
@@ -669,6 +672,16 @@ cv::Mat dropIslands(const cv::Mat& mask, const cv::Mat& keep, double min_fractio
     if (!largest || stats.at<int>(i, cv::CC_STAT_AREA) > stats.at<int>(largest, cv::CC_STAT_AREA))
       largest = i;
   std::vector<uint8_t> kept(size_t(std::max(n, 1)), 0);
+  // Hair hangs together: an island farther from the hair than kIslandGap of the hair's size
+  // is something else's outline (sintel 000's straps, 0.47-0.52 of it; the far side's locks
+  // seen past the neck lie within 0.10-0.14).
+  cv::Mat to_largest;
+  double gap = 0;
+  if (largest) {
+    cv::distanceTransform(labels != largest, to_largest, cv::DIST_L2, 3);
+    gap = kIslandGap * std::max(stats.at<int>(largest, cv::CC_STAT_WIDTH),
+                                stats.at<int>(largest, cv::CC_STAT_HEIGHT));
+  }
   for (int i = 1; i < n; ++i) {
     const int area = stats.at<int>(i, cv::CC_STAT_AREA);
     if (i == largest) {
@@ -682,6 +695,9 @@ cv::Mat dropIslands(const cv::Mat& mask, const cv::Mat& keep, double min_fractio
     const cv::Mat comp = labels(box) == i;
     if (!keep.empty() && cv::countNonZero(keep(box) & comp) > 0) continue;  // the user's hair
     if (cv::countNonZero(fillHoles(comp)) > kOutlineFill * area) kept[size_t(i)] = 0;
+    double nearest = 0;
+    cv::minMaxLoc(to_largest(box), &nearest, nullptr, nullptr, nullptr, comp);
+    if (nearest > gap) kept[size_t(i)] = 0;
   }
   cv::Mat out(mask.size(), CV_8U);
   for (int y = 0; y < mask.rows; ++y)

@@ -160,8 +160,9 @@ cv::Mat addDarkLocks(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues& 
 /// The mask's islands that are not hair: components apart from the largest that are smaller
 /// than `min_fraction` of it (specks), or whose holes, filled, make them more than 1.5 times
 /// their area (outlines: rings round a dark shape, straps, a shadowed hollow of the
-/// shoulders, whose edges the texture cue took for hair) unless `keep` (may be empty: the
-/// user's hair) touches them, are dropped. Only removes; returns a 0 / 255 mask.
+/// shoulders, whose edges the texture cue took for hair), or that lie farther from the
+/// largest than 0.3 of its box's longer side, are dropped unless `keep` (may be empty: the
+/// user's hair) touches them. Only removes; returns a 0 / 255 mask.
 cv::Mat dropIslands(const cv::Mat& mask, const cv::Mat& keep, double min_fraction);
 
 /// Whether a face can show in a view at this azimuth (degrees): within 90 deg of the front.

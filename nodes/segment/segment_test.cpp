@@ -387,8 +387,8 @@ TEST(Segment, OutlinesApartFromTheHairAreDropped) {
   ring(cv::Rect(20, 120, 40, 40)).setTo(255);  // a ring round a dark shape: 700 px, 1600 filled
   ring(cv::Rect(25, 125, 30, 30)).setTo(0);
   mask |= ring;
-  mask(cv::Rect(120, 120, 30, 30)).setTo(255);  // a lock with a small hole: 875 px, 900 filled
-  mask(cv::Rect(130, 130, 5, 5)).setTo(0);
+  mask(cv::Rect(120, 75, 30, 30)).setTo(255);  // a lock with a small hole: 875 px, 900 filled
+  mask(cv::Rect(130, 85, 5, 5)).setTo(0);
   mask(cv::Rect(140, 20, 40, 40)).setTo(255);  // a ring as large as the hair's holes allow...
   mask(cv::Rect(144, 24, 32, 32)).setTo(0);
   mask(cv::Rect(30, 30, 60, 20)).setTo(0);  // ...and a hole in the largest: never dropped
@@ -396,7 +396,7 @@ TEST(Segment, OutlinesApartFromTheHairAreDropped) {
   keep.at<uint8_t>(22, 142) = 255;  // the user's hair stroke on the second ring
   const cv::Mat out = dropIslands(mask, keep, 0);
   EXPECT_EQ(cv::countNonZero(out(cv::Rect(20, 120, 40, 40))), 0);            // the ring: dropped
-  EXPECT_EQ(cv::countNonZero(out(cv::Rect(120, 120, 30, 30))), 875);         // the lock: kept
+  EXPECT_EQ(cv::countNonZero(out(cv::Rect(120, 75, 30, 30))), 875);          // the lock: kept
   EXPECT_EQ(cv::countNonZero(out(cv::Rect(140, 20, 40, 40))), 1600 - 1024);  // stroked: kept
   EXPECT_EQ(cv::countNonZero(out(cv::Rect(10, 10, 100, 60))), 6000 - 1200);  // the hair: kept
   // Without the stroke the second ring goes too; an empty keep is allowed.
@@ -407,7 +407,29 @@ TEST(Segment, OutlinesApartFromTheHairAreDropped) {
   keep.at<uint8_t>(182, 182) = 255;
   const cv::Mat no_specks = dropIslands(speck, keep, 0.02);
   EXPECT_EQ(cv::countNonZero(no_specks(cv::Rect(180, 180, 5, 5))), 0);
-  EXPECT_EQ(cv::countNonZero(no_specks(cv::Rect(120, 120, 30, 30))), 875);
+  EXPECT_EQ(cv::countNonZero(no_specks(cv::Rect(120, 75, 30, 30))), 875);
+}
+
+// Islands far from the hair (farther than 0.3 of its box's longer side) are something else's
+// outlines (sintel 000's straps over the shoulders, 0.47-0.52 of it away), unless the user's
+// hair stroke touches them; a lock nearer (the far side's, past the neck: 0.10-0.14) stays.
+TEST(Segment, IslandsFarFromTheHairAreDropped) {
+  cv::Mat mask(320, 300, CV_8U, cv::Scalar(0));
+  mask(cv::Rect(50, 20, 200, 100)).setTo(255);  // the hair: 200 px wide, so 60 px
+  mask(cv::Rect(60, 160, 30, 30)).setTo(255);   // a lock 41 px below it
+  mask(cv::Rect(200, 200, 30, 30)).setTo(255);  // a patch 81 px below it
+  mask(cv::Rect(120, 260, 30, 30)).setTo(255);  // another, 141 px below, stroked
+  cv::Mat keep(mask.size(), CV_8U, cv::Scalar(0));
+  keep.at<uint8_t>(270, 130) = 255;
+  const cv::Mat out = dropIslands(mask, keep, 0.02);
+  EXPECT_EQ(cv::countNonZero(out(cv::Rect(60, 160, 30, 30))), 900);
+  EXPECT_EQ(cv::countNonZero(out(cv::Rect(200, 200, 30, 30))), 0);
+  EXPECT_EQ(cv::countNonZero(out(cv::Rect(120, 260, 30, 30))), 900);
+  EXPECT_EQ(cv::countNonZero(out(cv::Rect(50, 20, 200, 100))), 20000);
+  // The gap scales with the hair: at half the hair's width the lock 41 px away goes too.
+  cv::Mat small = mask.clone();
+  small(cv::Rect(150, 20, 100, 100)).setTo(0);  // the hair 100 x 100: 30 px
+  EXPECT_EQ(cv::countNonZero(dropIslands(small, keep, 0.02)(cv::Rect(60, 160, 30, 30))), 0);
 }
 
 TEST(Segment, DarkLocksBesideTheMaskAreAdded) {
