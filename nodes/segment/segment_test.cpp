@@ -335,11 +335,6 @@ cv::Vec3b shade(const cv::Vec3b& c, double s) {
 }
 }  // namespace
 
-// A dark lock beside the hair that GrabCut gave to the background (the far side's, in the
-// face's shadow) is added back: it touches the mask, is darker than the core's first
-// lightness quartile and has the saturation of the hair's shadows. Shaded skin as dark beside
-// it (less saturated), a dark shirt (another hue), a dark lock off the mask and the backdrop
-// stay out, and so does what the user marked not hair.
 // The neck's middle under the face box, seen through a veil of strands: probable hair there
 // lighter than the crown's median and far from the backdrop becomes definitely not hair (left
 // probable, GrabCut's hair model took the lit veil and the whole neck with it: long 000); a
@@ -380,6 +375,9 @@ TEST(Segment, NeckThroughAVeilIsDefinitelyNotHair) {
   EXPECT_EQ(cv::countNonZero(trimap(veil_core) == cv::GC_PR_BGD), veil_core.area());
 }
 
+// Islands apart from the hair whose filled holes exceed 1.5 times their area are outlines
+// round dark shapes (sintel 000's straps), dropped unless the user's stroke touches them; a
+// lock with a small hole and the largest component (whatever its holes) stay; specks go.
 TEST(Segment, OutlinesApartFromTheHairAreDropped) {
   cv::Mat mask(200, 200, CV_8U, cv::Scalar(0));
   mask(cv::Rect(10, 10, 100, 60)).setTo(255);  // the hair, the largest component
@@ -432,6 +430,11 @@ TEST(Segment, IslandsFarFromTheHairAreDropped) {
   EXPECT_EQ(cv::countNonZero(dropIslands(small, keep, 0.02)(cv::Rect(60, 160, 30, 30))), 0);
 }
 
+// A dark lock beside the hair that GrabCut gave to the background (the far side's, in the
+// face's shadow) is added back: it touches the mask, is darker than the core's first
+// lightness quartile and has the saturation of the hair's shadows. Shaded skin as dark beside
+// it (less saturated), a dark shirt (another hue), a dark lock off the mask and the backdrop
+// stay out, and so does what the user marked not hair.
 TEST(Segment, DarkLocksBesideTheMaskAreAdded) {
   const int W = 240, H = 200;
   const cv::Vec3b bg = kMixBackdrop, hair = kMixHair, skin = kMixSkin, shirt(60, 30, 20);
