@@ -93,6 +93,15 @@ const NodeSpec& spec() {
         paramSpec("drape_out", ParamType::Float, "0", 0, 1000,
                   "drape: past the body's edge the strand goes on outward and down at 45 deg for "
                   "this many voxels across before it falls straight down (0 = straight down)"),
+        paramSpec("hang_deg", ParamType::Float, "0", 0, 90,
+                  "hang test (needs `pose`): beside the neck below the jaw (no head voxel in the "
+                  "column, at most hang_rise_cm above the head's lowest slice) and more than "
+                  "hang_gap voxels above the body, a strand ends before a step more than this "
+                  "many degrees from straight down (0 = off)"),
+        paramSpec("hang_rise_cm", ParamType::Float, "4.5", 0, 1000,
+                  "hang test: the zone's top above the head's lowest slice, in template cm"),
+        paramSpec("hang_gap", ParamType::Float, "8", 0, 1000,
+                  "hang test: hair at most this many voxels above the body's top lies on it"),
         paramSpec("body_cm", ParamType::Float, "0", 0, 1000,
                   "body test (needs `pose`): a strand ends before a point below the neck, in the "
                   "columns whose lowest head voxel lies at most this many cm above the head's "
@@ -162,6 +171,8 @@ void run(NodeContext& ctx) {
   tp.drape_steps = static_cast<int>(p.getInt("drape_steps"));
   tp.drape_gap = p.getFloat("drape_gap");
   tp.drape_out = p.getFloat("drape_out");
+  tp.hang_deg = p.getFloat("hang_deg");
+  tp.hang_gap = p.getFloat("hang_gap");
 
   if (tp.bend_deg > tp.theta_max_deg)
     ctx.warn(
@@ -228,6 +239,13 @@ void run(NodeContext& ctx) {
                   layer_cm, tp.layer_thin, tp.layer_ahead);
     ctx.progress(0.1, m);
   }
+  if (tp.hang_deg > 0) {
+    tp.hang_rise = p.getFloat("hang_rise_cm") * poseScale("hang_deg") / grids.frame.voxel;
+    char m[160];
+    std::snprintf(m, sizeof m, "hang test: %.1f deg, the zone %.2f voxels above the head's cut",
+                  tp.hang_deg, tp.hang_rise);
+    ctx.progress(0.1, m);
+  }
   OrientationField field(grids, tp.depth_max > 0);
   const double body_cm = p.getFloat("body_cm");
   if (body_cm > 0) {
@@ -274,13 +292,15 @@ void run(NodeContext& ctx) {
       msg, sizeof msg,
       "%zu strands, %zu points, mean length %.1f voxels, %zu stopped by score (%zu left "
       "the hull, %zu re-entered the head, %zu turned sharply, %zu lost the field), %zu by "
-      "the masks (%zu views), %zu by depth, %zu by the body, %zu draped, %zu fell (%zu to the "
+      "the masks (%zu views), %zu by depth, %zu by the body, %zu by the hang test, %zu draped, %zu "
+      "fell (%zu to the "
       "hull's "
       "bottom), %zu by max_length, %zu fallback, %zu roots outside the hull, %.1f ms",
       st.strands, st.points, st.mean_length / field.frame().voxel, st.stopped_by_score,
       st.ended_outside_hull, st.ended_in_head, st.ended_by_turn, st.ended_without_field,
-      st.stopped_by_masks, masks.size(), st.stopped_by_depth, st.stopped_by_body, st.draped,
-      st.fell, st.stopped_by_fall, st.stopped_by_length, st.fallback, st.roots_outside_hull, ms);
+      st.stopped_by_masks, masks.size(), st.stopped_by_depth, st.stopped_by_body,
+      st.stopped_by_hang, st.draped, st.fell, st.stopped_by_fall, st.stopped_by_length, st.fallback,
+      st.roots_outside_hull, ms);
   ctx.progress(0.9, msg);
   if (st.fallback > 0)
     ctx.warn(std::to_string(st.fallback) + " of " + std::to_string(st.strands) +
@@ -293,6 +313,6 @@ void run(NodeContext& ctx) {
 }  // namespace
 
 HAIRGRAPH_NODE_ENTRY {
-  static const NodeDescriptor d{kAbiVersion, "trace", 11, &spec, &run};
+  static const NodeDescriptor d{kAbiVersion, "trace", 12, &spec, &run};
   return &d;
 }

@@ -288,6 +288,20 @@ bool OrientationField::clearOfHead(const Eigen::Vector3d& p_world) const {
   return c.y() < head_lowest_ && head_low_[size_t(c.z()) * frame_.nx + c.x()] < 0;
 }
 
+bool OrientationField::unsupported(const Eigen::Vector3d& p_world, double rise, double gap) const {
+  size_t idx;
+  if (!head_ || head_lowest_ >= frame_.ny || !nearestVoxel(frame_, p_world, idx)) return false;
+  const Eigen::Vector3i c = frame_.coords(idx);
+  const size_t col = size_t(c.z()) * frame_.nx + c.x();
+  if (head_low_[col] >= 0) return false;  // over or under the head: the head holds it
+  // Heights continuous in p (not the nearest voxel's), so that a shift of the grid moves the
+  // zone's edges by no more than it moves the hair.
+  const double j = frame_.toVoxel(p_world).y();
+  if (j > head_lowest_ + rise) return false;
+  const int top = body_top_.empty() ? -1 : body_top_[col];
+  return top < 0 || j - top > gap;
+}
+
 size_t OrientationField::markBody(double rise, int grow) {
   const GridFrame& f = frame_;
   body_.assign(f.size(), 0);
@@ -476,6 +490,8 @@ TraceStop traceOnce(const OrientationField& field, const Eigen::Vector3d& p0,
   const double margin = params.mask_margin * voxel;
   const bool depth_test = params.depth_max > 0;
   const double cos_slide = std::cos(params.slide_max_deg * M_PI / 180.0);
+  const bool hang_test = params.hang_deg > 0;
+  const double cos_hang = std::cos(params.hang_deg * M_PI / 180.0);
 
   const Eigen::Vector3d bent = bentNormal(n, params.bend_deg);
   out.clear();
@@ -610,6 +626,14 @@ TraceStop traceOnce(const OrientationField& field, const Eigen::Vector3d& p0,
         next = p + delta * slid.normalized();
         if (field.depth(next) > params.depth_max) next = q;
       }
+    }
+    // Hang test: beside the neck, below the jaw and clear of the shoulders nothing holds hair
+    // up, so it hangs; a near-horizontal heading there runs through the hull's solid block
+    // (the field's heading, not a slide's displacement).
+    if (hang_test && std::abs(dir.normalized().y()) < cos_hang &&
+        field.unsupported(next, params.hang_rise, params.hang_gap)) {
+      why = TraceStop::Hang;
+      break;
     }
     // Body test: the body below the neck, which the head mesh does not reach, is not hair.
     if (params.body_test && field.inBody(next)) {
@@ -775,6 +799,7 @@ Strands traceStrands(const OrientationField& field, const std::vector<Eigen::Vec
       if (why[i] == TraceStop::Depth) ++stats->stopped_by_depth;
       if (why[i] == TraceStop::Fell) ++stats->stopped_by_fall;
       if (why[i] == TraceStop::Body) ++stats->stopped_by_body;
+      if (why[i] == TraceStop::Hang) ++stats->stopped_by_hang;
       stats->fell += fell[i];
       stats->draped += draped[i];
       if (why[i] == TraceStop::Score) {

@@ -75,10 +75,17 @@ struct TraceParams {
   /// Drape: past the body's edge the strand goes on outward (the last drape step's heading)
   /// and down at 45 deg for this many voxels across before it falls straight down.
   double drape_out = 0;
+  /// Hang test (ours): beside the head and below its jaw (no inside_head voxel in the
+  /// column, at most hang_rise voxels above the head's lowest slice) and more than hang_gap
+  /// voxels above the body's top, nothing holds hair up: a strand ends before a step whose
+  /// direction lies more than this many degrees from straight down. 0 = off.
+  double hang_deg = 0;
+  double hang_rise = 0;  ///< hang test: the zone's top above the head's lowest slice, voxels
+  double hang_gap = 8;   ///< hang test: hair within this many voxels above the body lies on it
 };
 
 /// Why a strand stopped (for statistics).
-enum class TraceStop { Score, MaxLength, Fallback, Masks, Depth, Fell, Body };
+enum class TraceStop { Score, MaxLength, Fallback, Masks, Depth, Fell, Body, Hang };
 /// What made the first step of a strand's last run of uncertain steps uncertain (for
 /// strands stopped by the score): rule 1 (outside the hull or the grid), re-entering the
 /// head, rules 3/4 (a turn sharper than theta_max), or no orientation at the point.
@@ -96,6 +103,7 @@ struct TraceStats {
   size_t stopped_by_fall = 0;   ///< strands that fell to the bottom of the hull
   size_t stopped_by_body = 0;   ///< strands that reached the body below the neck (body test)
   size_t draped = 0;            ///< strands that slid over the body's top (drape_steps)
+  size_t stopped_by_hang = 0;   ///< strands ended by a flat step where nothing holds hair up
   size_t roots_outside_hull = 0;
   /// Strands stopped by the score, by what started their final uncertain run.
   size_t ended_outside_hull = 0, ended_in_head = 0, ended_by_turn = 0, ended_without_field = 0;
@@ -138,6 +146,11 @@ class OrientationField {
   /// inside_head voxel and no inside_head voxel lies above it in its column (false outside
   /// the grid, or without an inside_head grid). Throws Error unless built with_depth.
   bool clearOfHead(const Eigen::Vector3d& p_world) const;
+  /// Whether nothing holds hair up at p (the hang test): the grids have inside_head, p's
+  /// column holds none of it (beside the head, not under it), p lies at most `rise` voxels
+  /// above the grid's lowest inside_head slice (below the jaw) and more than `gap` voxels
+  /// above the body's top in its column, or the column has no body (markBody, markBust).
+  bool unsupported(const Eigen::Vector3d& p_world, double rise, double gap) const;
   /// Marks the body below the neck (the body test). The head mesh ends at the neck and its
   /// inside (diffuse's inside_head) ends a little above that cut, but the body goes on: the
   /// columns whose lowest inside_head voxel lies at most `rise` voxels above the lowest
