@@ -153,7 +153,7 @@ nodes:
     # bytes); guides > 2 cm out unchanged, 0 (nodes/trace/README.md, "Drape").
     params: { slide_steps: 12, slide_below: 16, theta_max: 60, depth_max_cm: 4.25, fall_below: 30,
               body_cm: 3.5, body_bust: true, layer_cm: 1.8, layer_ahead_cm: 6, layer_retry_cm: 6,
-              drape_steps: 40, drape_gap: 8, drape_out: 6 }
+              drape_steps: 40, drape_gap: 8, drape_out: 6, hang_deg: 70 }
   trim:
     type: trim
     inputs:

@@ -94,8 +94,9 @@ const NodeSpec& spec() {
                   "drape: past the body's edge the strand goes on outward and down at 45 deg for "
                   "this many voxels across before it falls straight down (0 = straight down)"),
         paramSpec("hang_deg", ParamType::Float, "0", 0, 90,
-                  "hang test (needs `pose`): beside the neck below the jaw (no head voxel in the "
-                  "column, at most hang_rise_cm above the head's lowest slice) and more than "
+                  "hang test (needs `pose`): beside or under the head below the jaw (no head voxel "
+                  "at or below the point in its column, at most hang_rise_cm above the head's "
+                  "lowest slice) and more than "
                   "hang_gap voxels above the body, a strand ends before a step more than this "
                   "many degrees from straight down (0 = off)"),
         paramSpec("hang_rise_cm", ParamType::Float, "4.5", 0, 1000,

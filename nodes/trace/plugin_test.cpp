@@ -172,6 +172,7 @@ TEST(TracePlugin, BadBodyAndHeadDepthInputsAreClearErrors) {
       {"layer_retry_cm", "6", "0", {"layer_retry_cm", "layer_cm"}},
       {"drape_steps", "40", "0", {"drape_steps", "body"}},
       {"drape_gap", "8", "0", {"drape_gap", "drape_steps"}},
+      {"hang_deg", "70", "0", {"hang_deg", "pose"}},
   };
   for (const auto& a : alone) {
     ctx.setParam(a.param, a.value);

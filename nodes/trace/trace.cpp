@@ -293,11 +293,12 @@ bool OrientationField::unsupported(const Eigen::Vector3d& p_world, double rise, 
   if (!head_ || head_lowest_ >= frame_.ny || !nearestVoxel(frame_, p_world, idx)) return false;
   const Eigen::Vector3i c = frame_.coords(idx);
   const size_t col = size_t(c.z()) * frame_.nx + c.x();
-  if (head_low_[col] >= 0) return false;  // over or under the head: the head holds it
   // Heights continuous in p (not the nearest voxel's), so that a shift of the grid moves the
   // zone's edges by no more than it moves the hair.
   const double j = frame_.toVoxel(p_world).y();
   if (j > head_lowest_ + rise) return false;
+  // Over the head, the head holds the hair; under its overhang (the jaw, the chin) it does not.
+  if (head_low_[col] >= 0 && head_low_[col] <= j) return false;
   const int top = body_top_.empty() ? -1 : body_top_[col];
   return top < 0 || j - top > gap;
 }

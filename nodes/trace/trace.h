@@ -75,10 +75,11 @@ struct TraceParams {
   /// Drape: past the body's edge the strand goes on outward (the last drape step's heading)
   /// and down at 45 deg for this many voxels across before it falls straight down.
   double drape_out = 0;
-  /// Hang test (ours): beside the head and below its jaw (no inside_head voxel in the
-  /// column, at most hang_rise voxels above the head's lowest slice) and more than hang_gap
-  /// voxels above the body's top, nothing holds hair up: a strand ends before a step whose
-  /// direction lies more than this many degrees from straight down. 0 = off.
+  /// Hang test (ours): beside or under the head and below its jaw (no inside_head voxel at or
+  /// below the point in its column, at most hang_rise voxels above the head's lowest slice)
+  /// and more than hang_gap voxels above the body's top, nothing holds hair up: a strand ends
+  /// before a step whose direction lies more than this many degrees from straight down.
+  /// 0 = off.
   double hang_deg = 0;
   double hang_rise = 0;  ///< hang test: the zone's top above the head's lowest slice, voxels
   double hang_gap = 8;   ///< hang test: hair within this many voxels above the body lies on it
@@ -147,9 +148,10 @@ class OrientationField {
   /// the grid, or without an inside_head grid). Throws Error unless built with_depth.
   bool clearOfHead(const Eigen::Vector3d& p_world) const;
   /// Whether nothing holds hair up at p (the hang test): the grids have inside_head, p's
-  /// column holds none of it (beside the head, not under it), p lies at most `rise` voxels
-  /// above the grid's lowest inside_head slice (below the jaw) and more than `gap` voxels
-  /// above the body's top in its column, or the column has no body (markBody, markBust).
+  /// column holds none of it at or below p (beside the head or under its overhang, not over
+  /// it), p lies at most `rise` voxels above the grid's lowest inside_head slice (below the
+  /// jaw) and more than `gap` voxels above the body's top in its column, or the column has
+  /// no body (markBody, markBust).
   bool unsupported(const Eigen::Vector3d& p_world, double rise, double gap) const;
   /// Marks the body below the neck (the body test). The head mesh ends at the neck and its
   /// inside (diffuse's inside_head) ends a little above that cut, but the body goes on: the

@@ -963,3 +963,71 @@ TEST(TraceBody, DrapeCarriesAStrandOverTheShoulderAndDownPastItsEdge) {
   EXPECT_EQ(st.draped, 1u);
   EXPECT_EQ(st.stopped_by_fall, 1u);
 }
+
+TEST(TraceHang, StrandRunningFlatBesideTheNeckEndsAndAHangingOneGoesOn) {
+  // A skull (x, z 10..30, y 30..38) on a neck (x, z 17..23, y 20..29: the head's lowest
+  // slice is 20) in a solid hull (x, z 1..39), as the hull under curly hair: solid beside the
+  // neck and under the jaw, where every view sees hair. The field runs straight down above
+  // y 27 and nearly flat toward +z (73 deg from straight down) below: a strand rooted beside
+  // the skull at x 5 comes down and then runs forward beside the neck, through the block,
+  // to the hull's side. With the hang test (70 deg, the zone 8 voxels above the head's cut,
+  // no body) it ends before its first flat step in the zone; with a field straight down
+  // everywhere it hangs on to the hull's bottom.
+  const int n = 41;
+  auto inHull = [](const Vector3d& c) {
+    return c.x() >= 1 && c.x() <= 39 && c.z() >= 1 && c.z() <= 39;
+  };
+  auto head = [](const Vector3d& c) {
+    const bool skull =
+        c.x() >= 10 && c.x() <= 30 && c.y() >= 30 && c.y() <= 38 && c.z() >= 10 && c.z() <= 30;
+    const bool neck =
+        c.x() >= 17 && c.x() <= 23 && c.y() >= 20 && c.y() < 30 && c.z() >= 17 && c.z() <= 23;
+    return skull || neck;
+  };
+  GridSet g = makeGrid(
+      n, 1.0,
+      [](const Vector3d& c) { return c.y() > 27 ? Vector3d(0, -1, 0) : Vector3d(0, -0.3, 1); },
+      inHull);
+  setHead(g, head);
+  GridSet down = makeGrid(
+      n, 1.0, [](const Vector3d&) { return Vector3d(0, -1, 0); }, inHull);
+  setHead(down, head);
+  OrientationField f(g), fd(down);
+
+  // The zone: beside the neck or under the skull's overhang, up to y 28; not over the head.
+  EXPECT_TRUE(f.unsupported({5, 25, 20}, 8, 8));
+  EXPECT_TRUE(f.unsupported({20, 15, 12}, 8, 8));    // under the skull, below the neck's cut
+  EXPECT_FALSE(f.unsupported({5, 29.5, 20}, 8, 8));  // above the zone
+  EXPECT_FALSE(f.unsupported({20, 25, 20}, 8, 8));   // the neck's column: head below
+  GridSet nohead = g;
+  nohead.scalars.erase("inside_head");
+  EXPECT_FALSE(OrientationField(nohead).unsupported({5, 25, 20}, 8, 8));
+
+  TraceParams p = rawParams();
+  p.bend_deg = 0;
+  p.theta_max_deg = 89;  // the turn is not what ends it
+  const Vector3d root(5, 36, 20), normal(0, -1, 0);
+  std::vector<Vector3f> out;
+  EXPECT_EQ(traceStrand(f, root, normal, p, out), TraceStop::Score);
+  EXPECT_GT(out.back().z(), 38);  // ran forward to the hull's side
+  p.hang_deg = 70;
+  p.hang_rise = 8;
+  p.hang_gap = 8;
+  EXPECT_EQ(traceStrand(f, root, normal, p, out), TraceStop::Hang);
+  EXPECT_LT(out.back().z(), 21);  // ended where it turned, not 19 voxels on
+  EXPECT_GT(out.back().y(), 25);
+  for (const auto& q : out) EXPECT_LT(std::abs(q.x() - 5), 1e-4);
+  // Hanging straight down it goes on through the zone to the hull's bottom.
+  EXPECT_NE(traceStrand(fd, root, normal, p, out), TraceStop::Hang);
+  EXPECT_LT(out.back().y(), 1);
+  // A body top within hang_gap below holds the hair up (it lies on the shoulder).
+  addBust(g, 24, 40, 20);
+  OrientationField fb(g);
+  fb.markBust();
+  EXPECT_FALSE(fb.unsupported({35, 25, 35}, 8, 8));   // 6 voxels above the body's top
+  EXPECT_TRUE(fb.unsupported({35, 27.5, 35}, 8, 8));  // 8.5 above it
+  // traceStrands counts them.
+  TraceStats st;
+  traceStrands(f, {root}, {normal}, p, &st);
+  EXPECT_EQ(st.stopped_by_hang, 1u);
+}
