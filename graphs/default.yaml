@@ -151,6 +151,12 @@ nodes:
     # Every true strand, F1 @5 mm (main e445e65, dark_locks on): long 0.797 -> 0.813, wavy
     # 0.761 -> 0.809, harolongo +0.0004, sintel 0.000; short, bob and curly unchanged (same
     # bytes); guides > 2 cm out unchanged, 0 (nodes/trace/README.md, "Drape").
+    # And the hang test (ours, issue 6): below the jaw, beside the neck or under the jaw, and
+    # clear above the body, nothing holds hair up: a step more than 70 deg from straight down
+    # there ends the strand (curly's nape strands ran forward under the jaw through the solid
+    # hull its masks give). Curly over hull resolutions 86-94, 5000 true strands: guides > 2
+    # cm out 3.1 -> 0.4 a grid, F1 @5 mm -0.003; bob +0.005 to +0.008; short, long, wavy
+    # within 0.001 (nodes/trace/README.md, "Hang test").
     params: { slide_steps: 12, slide_below: 16, theta_max: 60, depth_max_cm: 4.25, fall_below: 30,
               body_cm: 3.5, body_bust: true, layer_cm: 1.8, layer_ahead_cm: 6, layer_retry_cm: 6,
               drape_steps: 40, drape_gap: 8, drape_out: 6, hang_deg: 70 }
