@@ -631,7 +631,7 @@ TraceStop traceOnce(const OrientationField& field, const Eigen::Vector3d& p0,
     // Hang test: beside the neck, below the jaw and clear of the shoulders nothing holds hair
     // up, so it hangs; a near-horizontal heading there runs through the hull's solid block
     // (the field's heading, not a slide's displacement).
-    if (hang_test && std::abs(dir.normalized().y()) < cos_hang &&
+    if (hang_test && -dir.normalized().y() < cos_hang &&
         field.unsupported(next, params.hang_rise, params.hang_gap)) {
       why = TraceStop::Hang;
       break;
