@@ -298,11 +298,8 @@ void markNeckAndChest(const cv::Mat& lab, const cv::Rect& face, const cv::Mat& b
                      crown_light.end());
     lit = crown_light[crown_light.size() / 2];
   }
-  cv::Mat to_backdrop;
-  if (backdrop.empty())
-    to_backdrop = cv::Mat(trimap.size(), CV_32F, cv::Scalar(1e9f));
-  else
-    cv::distanceTransform(~backdrop, to_backdrop, cv::DIST_L2, 3);
+  cv::Mat to_backdrop;  // empty: no backdrop, every pixel far from it
+  if (!backdrop.empty()) cv::distanceTransform(~backdrop, to_backdrop, cv::DIST_L2, 3);
   const int x0 = std::max(0, face.x), x1 = std::min(W, face.br().x);
   const double core0 = face.x + kNeckCore * face.width,
                core1 = face.br().x - kNeckCore * face.width;
@@ -312,7 +309,7 @@ void markNeckAndChest(const cv::Mat& lab, const cv::Rect& face, const cv::Mat& b
       if (t != cv::GC_PR_FGD) continue;
       const bool core = x >= core0 && x < core1;
       if (core && lab.at<cv::Vec3f>(y, x)[0] > lit &&
-          to_backdrop.at<float>(y, x) >= kNeckBackdropGap)
+          (to_backdrop.empty() || to_backdrop.at<float>(y, x) >= kNeckBackdropGap))
         t = cv::GC_BGD;
       else if (core || (!hair.empty() && hair.distance(lab.at<cv::Vec3f>(y, x)) > kColourGate))
         t = cv::GC_PR_BGD;
@@ -677,7 +674,7 @@ cv::Mat dropIslands(const cv::Mat& mask, const cv::Mat& keep, double min_fractio
   // seen past the neck lie within 0.10-0.14).
   cv::Mat to_largest;
   double gap = 0;
-  if (largest) {
+  if (largest && n > 2) {  // only where there are islands to measure
     cv::distanceTransform(labels != largest, to_largest, cv::DIST_L2, 3);
     gap = kIslandGap * std::max(stats.at<int>(largest, cv::CC_STAT_WIDTH),
                                 stats.at<int>(largest, cv::CC_STAT_HEIGHT));
@@ -694,10 +691,13 @@ cv::Mat dropIslands(const cv::Mat& mask, const cv::Mat& keep, double min_fractio
                        stats.at<int>(i, cv::CC_STAT_WIDTH), stats.at<int>(i, cv::CC_STAT_HEIGHT));
     const cv::Mat comp = labels(box) == i;
     if (!keep.empty() && cv::countNonZero(keep(box) & comp) > 0) continue;  // the user's hair
-    if (cv::countNonZero(fillHoles(comp)) > kOutlineFill * area) kept[size_t(i)] = 0;
+    if (cv::countNonZero(fillHoles(comp)) > kOutlineFill * area) {          // an outline
+      kept[size_t(i)] = 0;
+      continue;
+    }
     double nearest = 0;
     cv::minMaxLoc(to_largest(box), &nearest, nullptr, nullptr, nullptr, comp);
-    if (nearest > gap) kept[size_t(i)] = 0;
+    if (nearest > gap) kept[size_t(i)] = 0;  // far from the hair
   }
   cv::Mat out(mask.size(), CV_8U);
   for (int y = 0; y < mask.rows; ++y)

@@ -293,10 +293,9 @@ void run(NodeContext& ctx) {
       msg, sizeof msg,
       "%zu strands, %zu points, mean length %.1f voxels, %zu stopped by score (%zu left "
       "the hull, %zu re-entered the head, %zu turned sharply, %zu lost the field), %zu by "
-      "the masks (%zu views), %zu by depth, %zu by the body, %zu by the hang test, %zu draped, %zu "
-      "fell (%zu to the "
-      "hull's "
-      "bottom), %zu by max_length, %zu fallback, %zu roots outside the hull, %.1f ms",
+      "the masks (%zu views), %zu by depth, %zu by the body, %zu by the hang test, %zu draped, "
+      "%zu fell (%zu to the hull's bottom), %zu by max_length, %zu fallback, %zu roots outside "
+      "the hull, %.1f ms",
       st.strands, st.points, st.mean_length / field.frame().voxel, st.stopped_by_score,
       st.ended_outside_hull, st.ended_in_head, st.ended_by_turn, st.ended_without_field,
       st.stopped_by_masks, masks.size(), st.stopped_by_depth, st.stopped_by_body,

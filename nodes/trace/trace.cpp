@@ -280,19 +280,26 @@ double OrientationField::hullBelow(const Eigen::Vector3d& p_world) const {
 
 bool OrientationField::clearOfHead(const Eigen::Vector3d& p_world) const {
   if (depth_.empty()) throw Error("trace: clearOfHead needs OrientationField(grids, true)");
-  size_t idx;
-  if (!hull_ || !head_ || !nearestVoxel(frame_, p_world, idx)) return false;
+  size_t col;
+  int j;
+  if (!hull_ || !head_ || !nearestColumn(p_world, col, &j)) return false;
   // Below the head's lowest slice every head voxel of a column lies above: clear only where
   // the column holds no head at all.
+  return j < head_lowest_ && head_low_[col] < 0;
+}
+
+bool OrientationField::nearestColumn(const Eigen::Vector3d& p_world, size_t& col, int* j) const {
+  size_t idx;
+  if (!nearestVoxel(frame_, p_world, idx)) return false;
   const Eigen::Vector3i c = frame_.coords(idx);
-  return c.y() < head_lowest_ && head_low_[size_t(c.z()) * frame_.nx + c.x()] < 0;
+  col = size_t(c.z()) * frame_.nx + c.x();
+  if (j) *j = c.y();
+  return true;
 }
 
 bool OrientationField::unsupported(const Eigen::Vector3d& p_world, double rise, double gap) const {
-  size_t idx;
-  if (!head_ || head_lowest_ >= frame_.ny || !nearestVoxel(frame_, p_world, idx)) return false;
-  const Eigen::Vector3i c = frame_.coords(idx);
-  const size_t col = size_t(c.z()) * frame_.nx + c.x();
+  size_t col;
+  if (!head_ || head_lowest_ >= frame_.ny || !nearestColumn(p_world, col)) return false;
   // Heights continuous in p (not the nearest voxel's), so that a shift of the grid moves the
   // zone's edges by no more than it moves the hair.
   const double j = frame_.toVoxel(p_world).y();
@@ -388,10 +395,9 @@ void OrientationField::findBodyTop() {
 }
 
 int OrientationField::bodyTop(const Eigen::Vector3d& p_world) const {
-  size_t idx;
-  if (body_top_.empty() || !nearestVoxel(frame_, p_world, idx)) return -1;
-  const Eigen::Vector3i c = frame_.coords(idx);
-  return body_top_[size_t(c.z()) * frame_.nx + c.x()];
+  size_t col;
+  if (body_top_.empty() || !nearestColumn(p_world, col)) return -1;
+  return body_top_[col];
 }
 
 bool OrientationField::bodyDownhill(const Eigen::Vector3d& p_world, Eigen::Vector3d& dir) const {

@@ -183,7 +183,9 @@ class OrientationField {
   bool bodyDownhill(const Eigen::Vector3d& p_world, Eigen::Vector3d& dir) const;
 
  private:
-  void computeDepth();     // exact 2D Euclidean distance transform per slice + column runs
+  void computeDepth();  // exact 2D Euclidean distance transform per slice + column runs
+  // The nearest voxel's column (k * nx + i) and, when j is given, its slice; false off the grid.
+  bool nearestColumn(const Eigen::Vector3d& p_world, size_t& col, int* j = nullptr) const;
   void findHeadColumns();  // head_low_, head_lowest_
   GridFrame frame_;
   std::vector<float> depth_;
