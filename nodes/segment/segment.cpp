@@ -60,6 +60,10 @@ constexpr int kStrandNear = 4;            ///< added only this close to the gues
 constexpr float kStrandMinShare = 0.05f;  ///< least share of background pixels in that box
 constexpr float kStrandResidual = 0.1f;   ///< max squared misfit of the mix, per |hair - bg|^2
 constexpr float kStrandDistRatio = 2.0f;  ///< backdrop at most this much farther than skin
+constexpr float kStrandReach = 30.0f;     ///< the reach: this far from the guess's hair (px)
+constexpr int kStrandBridge = 2;          ///< its tips link through gaps of twice this (px)
+constexpr float kStrandGuard = 3.0f;      ///< beyond the near band, this far from the non-hair
+constexpr int kStrandSpeck = 100;         ///< smooth specks (px) under this are gaps, not skin
 /// Least share of smooth skin in that box for dropSkinMixes: smaller smooth patches are holes
 /// in the hair as often as skin.
 constexpr float kSkinMinShare = 0.15f;
@@ -605,7 +609,8 @@ cv::Mat dropSkinMixes(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues&
   return out;
 }
 
-cv::Mat addStrandsOverBackdrop(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues& cues) {
+cv::Mat addStrandsOverBackdrop(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues& cues,
+                               cv::Mat* reached) {
   cv::Mat out = mask >= 128;
   if (cues.backdrop.empty() || cues.silhouette.empty() || cues.textured.empty() ||
       cues.guess.empty())
@@ -658,6 +663,75 @@ cv::Mat addStrandsOverBackdrop(const cv::Mat& bgr, const cv::Mat& mask, const St
       if (a >= 0.5f && r2 < kStrandResidual * n2) sub.at<uint8_t>(y, x) = 255;
     }
   });
+  // The reach: the sparse tips beyond kStrandNear, over the backdrop, hang on the hair through
+  // gaps of a few px; what unmixes as half hair and is linked to the mask so is added too.
+  // Where the figure's smooth non-hair is, an outline against the backdrop unmixes as half
+  // hair: beyond the near band, not within kStrandGuard px of it. Smooth specks among the
+  // strands of the fringe (under kStrandSpeck px) are gaps, not skin: they do not count as
+  // the figure's non-hair in the distance rule. A lit tip's colour lies off the line from the
+  // core's mean to the backdrop: the mix is tried again with the hair's local colour.
+  cv::Mat d_skin, d_seed, local_hair, have_local;
+  tbb::parallel_invoke(
+      [&] { cv::distanceTransform(~removeSpecks(non_hair, kStrandSpeck), d_skin, cv::DIST_L2, 3); },
+      [&] { cv::distanceTransform(~(guess | sub), d_seed, cv::DIST_L2, 3); },
+      [&] {
+        cv::Mat core, wc;
+        cv::erode(hair0, core,
+                  cv::getStructuringElement(
+                      cv::MORPH_ELLIPSE, cv::Size(2 * kCoverageCore + 1, 2 * kCoverageCore + 1)));
+        core.convertTo(wc, CV_32F, 1.0 / 255);
+        local_hair = weightedMean(lin, wc, kStrandRadius, have_local);
+      });
+  cv::Mat open = textured | ~sil;
+  if (!cues.not_hair.empty()) open &= ~cues.not_hair(roi);
+  cv::Mat candidate = cv::Mat::zeros(sub.size(), CV_8U);
+  tbb::parallel_for(0, sub.rows, [&](int y) {
+    for (int x = 0; x < sub.cols; ++x) {
+      if (sub.at<uint8_t>(y, x) || !open.at<uint8_t>(y, x)) continue;
+      if (!near.at<uint8_t>(y, x) &&
+          (d_seed.at<float>(y, x) > kStrandReach || d_non_hair.at<float>(y, x) < kStrandGuard))
+        continue;
+      if (mc.have_backdrop.at<float>(y, x) < kStrandMinShare) continue;
+      if (d_backdrop.at<float>(y, x) >= kStrandDistRatio * d_skin.at<float>(y, x)) continue;
+      const cv::Vec3f c = lin.at<cv::Vec3f>(y, x), p = mc.backdrop.at<cv::Vec3f>(y, x),
+                      q = mc.skin.at<cv::Vec3f>(y, x);
+      const bool use_q = mc.have_skin.at<float>(y, x) >= kStrandMinShare;
+      float a, r2, n2;
+      bool half = detail::hairShare(c, mc.hair, p, q, use_q, a, r2, n2) && a >= 0.5f &&
+                  r2 < kStrandResidual * n2;
+      if (!half && have_local.at<float>(y, x) >= kStrandMinShare)
+        half = detail::hairShare(c, local_hair.at<cv::Vec3f>(y, x), p, q, use_q, a, r2, n2) &&
+               a >= 0.5f && r2 < kStrandResidual * n2;
+      if (half) candidate.at<uint8_t>(y, x) = 255;
+    }
+  });
+  // Those in the near band are taken as the first pass takes its own.
+  const cv::Mat first = candidate & near;
+  const cv::Mat reach = first | linkedTo(candidate, sub | first, kStrandBridge);
+  sub |= reach;
+  if (reached) {
+    *reached = cv::Mat::zeros(out.size(), CV_8U);
+    (*reached)(roi).setTo(255, reach);
+  }
+  return out;
+}
+
+cv::Mat linkedTo(const cv::Mat& pixels, const cv::Mat& seeds, int bridge) {
+  cv::Mat link, labels;
+  cv::dilate(
+      pixels, link,
+      cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * bridge + 1, 2 * bridge + 1)));
+  link |= seeds;
+  const int n = cv::connectedComponents(link, labels, 8, CV_32S);
+  std::vector<uint8_t> touch(size_t(n), 0);
+  for (int y = 0; y < seeds.rows; ++y)
+    for (int x = 0; x < seeds.cols; ++x)
+      if (seeds.at<uint8_t>(y, x)) touch[size_t(labels.at<int>(y, x))] = 1;
+  cv::Mat out = cv::Mat::zeros(pixels.size(), CV_8U);
+  for (int y = 0; y < seeds.rows; ++y)
+    for (int x = 0; x < seeds.cols; ++x)
+      if (pixels.at<uint8_t>(y, x) && touch[size_t(labels.at<int>(y, x))])
+        out.at<uint8_t>(y, x) = 255;
   return out;
 }
 
@@ -1299,7 +1373,7 @@ SegmentResult segmentHair(const cv::Mat& bgr, const StrokeLabels& labels,
     cv::Mat drop = mask & ~support & (trimap != cv::GC_FGD);
     mask &= ~drop;
   }
-  cv::Mat off_colour;
+  cv::Mat off_colour, reached;
   if (colour_check) {
     // The texture cue takes skin for hair where it is speckled or under frizz (a curly
     // profile's face), and GrabCut keeps it when it started as hair: what is far from the
@@ -1322,7 +1396,7 @@ SegmentResult segmentHair(const cv::Mat& bgr, const StrokeLabels& labels,
     if (have_strokes && !labels.not_hair.empty()) cues.not_hair = labels.not_hair.clone();
     if (!off_colour.empty())
       cues.not_hair = cues.not_hair.empty() ? off_colour : (cues.not_hair | off_colour);
-    mask = addStrandsOverBackdrop(bgr, mask, cues);
+    mask = addStrandsOverBackdrop(bgr, mask, cues, &reached);
     // A veil of strands over the neck or cheek (profiles, back views), the fringe over the
     // forehead and frizz over a turned face's far cheek (front views), less than half hair,
     // and the skin's outline against the backdrop were taken for hair: what unmixes as mostly
@@ -1335,9 +1409,12 @@ SegmentResult segmentHair(const cv::Mat& bgr, const StrokeLabels& labels,
     // saturation of the hair's shadows is added back.
     if (options.dark_locks) mask = addDarkLocks(bgr, mask, cues);
   }
+  if (!reached.empty()) reached &= mask;  // what the veil's rule dropped stays dropped
   // Specks far from the hair are GrabCut noise, and outlines of dark shapes apart from it
   // (straps, shadowed hollows) are not hair; hair's own holes stay.
   mask = dropIslands(mask, trimap == cv::GC_FGD, 0.02);
+  // The reach's tips are specks to that pass; linked to the hair that stays, they stay.
+  if (!reached.empty()) mask |= linkedTo(reached, mask, kStrandBridge);
   res.mask = mask;
   return res;
 }

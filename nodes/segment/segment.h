@@ -137,8 +137,16 @@ struct StrandCues {
 /// and, where the figure's smooth non-hair (skin, clothes) is near, its colour; a pixel whose
 /// hair share is 0.5 or more and whose colour the mix explains is added. Candidates lie within
 /// 4 px of the guess's hair or the mask, textured or off the figure, and nearer (up to 2x) the
-/// backdrop than the figure's non-hair. Only adds.
-cv::Mat addStrandsOverBackdrop(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues& cues);
+/// backdrop than the figure's non-hair. Then the reach: the sparse tips up to 30 px from the
+/// guess's hair or the mask (and 3 px from the figure's non-hair), at least half hair by the
+/// same mix or by one with the hair's local colour (the core's mean within 40 px), and linked
+/// to the mask through gaps of at most 4 px, are added too; `reached` (may be null) gets
+/// those. Only adds.
+cv::Mat addStrandsOverBackdrop(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues& cues,
+                               cv::Mat* reached = nullptr);
+/// The pixels of `pixels` linked to `seeds` through gaps of at most 2 * `bridge` px (their
+/// components once dilated by `bridge`, joined with the seeds).
+cv::Mat linkedTo(const cv::Mat& pixels, const cv::Mat& seeds, int bridge);
 /// The converse, for the mask's pixels over skin: each one within 40 px of enough smooth skin
 /// (15 % of the box; `cues.textured` and `cues.silhouette` tell it) is unmixed into the
 /// hair's colour (the mask's core), the skin's and, where the backdrop is near, the

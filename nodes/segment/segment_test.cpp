@@ -685,6 +685,11 @@ TEST(Segment, SyntheticCaptureAgainstTruth) {
     const cv::Mat &photo = tv.photo, &truth = tv.truth;
     SegmentOptions opt;
     opt.view = view;
+    if (std::getenv("HAIRGRAPH_SEGMENT_SHIPPED")) {
+      // As the shipped graphs run it: dark locks on, the face searched near the front only.
+      opt.dark_locks = true;
+      opt.find_face = faceMayShow(std::stod(view));
+    }
     SegmentResult a = segmentHair(photo, StrokeLabels{}, opt);
     const double iou_a = maskIoU(a.mask, truth);
     double iou_s = iou_a;
