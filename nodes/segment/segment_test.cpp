@@ -325,6 +325,76 @@ TEST(Segment, StrandsOverTheBackdropAreAddedByTheirCoverage) {
   EXPECT_EQ(cv::countNonZero(addStrandsOverBackdrop(img, mask, cues) & thin), 0);
 }
 
+// The reach (node version 15): sparse tips beyond the near band, over the backdrop, each
+// pixel 80 % covered with a 2 px gap to the next, are added when a chain of them links them to
+// the hair; a tuft as well covered but with 5 px gaps to everything, tips beyond 30 px, and a
+// skin block's outline against the backdrop (half and half, within the reach) are not.
+TEST(Segment, SparseTipsLinkedToTheHairAreAdded) {
+  const int W = 220, H = 220;
+  const cv::Vec3b bg = kMixBackdrop, hair = kMixHair, skin = kMixSkin;
+  cv::Mat img(H, W, CV_8UC3, cv::Scalar(bg[0], bg[1], bg[2]));
+  cv::Mat mask = cv::Mat::zeros(H, W, CV_8U), tips = mask.clone(), tuft = mask.clone(),
+          far = mask.clone(), block = mask.clone();
+  cv::RNG rng(7);
+  for (int y = 40; y < 140; ++y)
+    for (int x = 40; x < 100; ++x) {  // the dense hair, textured
+      const int d = rng.uniform(-10, 11);
+      img.at<cv::Vec3b>(y, x) = cv::Vec3b(cv::saturate_cast<uint8_t>(hair[0] + d),
+                                          cv::saturate_cast<uint8_t>(hair[1] + d),
+                                          cv::saturate_cast<uint8_t>(hair[2] + d));
+      mask.at<uint8_t>(y, x) = 255;
+    }
+  auto tip = [&](cv::Mat& which, int x, int y) {
+    img.at<cv::Vec3b>(y, x) = mix(hair, bg, 0.8);
+    which.at<uint8_t>(y, x) = 255;
+  };
+  // Chains of one-pixel tips hanging right of the hair, every third pixel up to 27 px out.
+  for (int y = 50; y < 130; y += 10)
+    for (int x = 102; x <= 127; x += 3) tip(tips, x, y);
+  // A tuft 7 px beyond the end of the chains (and 6 px from the next chain): not linked.
+  for (int y = 84; y < 87; ++y)
+    for (int x = 135; x < 138; ++x) tip(tuft, x, y);
+  // Below the hair: a chain that goes on past 30 px from the mask as the first pass leaves it
+  // (its near band takes the chain's first pixel, y 141), linked all the way.
+  for (int y = 141; y <= 171; y += 3) tip(tips, 70, y);
+  for (int y = 175; y <= 181; y += 3) tip(far, 70, y);
+  // A smooth skin block beside the hair's bottom, its outline half skin, half backdrop.
+  block(cv::Rect(110, 150, 80, 50)).setTo(255);
+  cv::Mat ring;
+  cv::dilate(block, ring, cv::Mat());
+  ring &= ~block;
+  img.setTo(cv::Scalar(skin[0], skin[1], skin[2]), block);
+  const cv::Vec3b edge = mix(skin, bg, 0.5);
+  img.setTo(cv::Scalar(edge[0], edge[1], edge[2]), ring);
+
+  StrandCues cues;
+  cues.silhouette = mask | block | ring;
+  cues.backdrop = ~(cues.silhouette | tips | tuft | far);
+  cues.textured = mask | ring;  // the skin is smooth, its outline an edge
+  cues.guess = mask.clone();
+  cv::Mat reached;
+  const cv::Mat out = addStrandsOverBackdrop(img, mask, cues, &reached);
+  EXPECT_EQ(cv::countNonZero(out & mask), cv::countNonZero(mask));  // only adds
+  // Beyond the near band (4 px) the first pass alone takes none of them.
+  cv::Mat near;
+  cv::dilate(mask, near, cv::getStructuringElement(cv::MORPH_ELLIPSE, {9, 9}));
+  const cv::Mat beyond = tips & ~near;
+  ASSERT_GT(cv::countNonZero(beyond), 60);
+  EXPECT_EQ(cv::countNonZero(out & beyond), cv::countNonZero(beyond));
+  EXPECT_EQ(cv::countNonZero(reached & beyond), cv::countNonZero(beyond));
+  EXPECT_EQ(cv::countNonZero(out & tuft), 0);
+  EXPECT_EQ(cv::countNonZero(out & far), 0);
+  EXPECT_EQ(cv::countNonZero(out & (ring | block)), 0);
+  EXPECT_EQ(cv::countNonZero(out & cues.backdrop), 0);
+  // linkedTo: the tips join the hair, the tuft does not.
+  const cv::Mat linked = linkedTo(tips | tuft, mask, 2);
+  EXPECT_EQ(cv::countNonZero(linked & tuft), 0);
+  EXPECT_EQ(cv::countNonZero(linked & tips), cv::countNonZero(tips));
+  // The user's not-hair strokes win.
+  cues.not_hair = tips.clone();
+  EXPECT_EQ(cv::countNonZero(addStrandsOverBackdrop(img, mask, cues) & tips), 0);
+}
+
 namespace {
 /// `c` in linear light scaled by `s` (shading), back to 8 bits.
 cv::Vec3b shade(const cv::Vec3b& c, double s) {
