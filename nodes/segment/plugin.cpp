@@ -53,6 +53,9 @@ const NodeSpec& spec() {
                     "max BGR distance of a stroke pixel to its palette colour (JPEG tolerance)"),
           boolParam("dark_locks", "false",
                     "add dark locks GrabCut lost beside the mask (ours; truer masks, see README)"),
+          boolParam("reach", "true",
+                    "add the sparse tips over the backdrop beyond the 4 px band, linked to the "
+                    "mask (ours; see README, \"The reach\")"),
       }};
   return s;
 }
@@ -141,6 +144,7 @@ void run(NodeContext& ctx) {
     opt.iterations = int(p.getInt("iterations"));
     opt.auto_guess = p.getBool("auto_guess");
     opt.dark_locks = p.getBool("dark_locks");
+    opt.reach = p.getBool("reach");
     opt.find_face = !ctx.view() || faceMayShow(ctx.view()->azimuth_deg);
     ctx.progress(0.2, "GrabCut");
     // Not waiting for the Lab lattice here: GrabCut does not need it, and it is built on the

@@ -610,7 +610,7 @@ cv::Mat dropSkinMixes(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues&
 }
 
 cv::Mat addStrandsOverBackdrop(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues& cues,
-                               cv::Mat* reached) {
+                               bool reach_on, cv::Mat* reached) {
   cv::Mat out = mask >= 128;
   if (cues.backdrop.empty() || cues.silhouette.empty() || cues.textured.empty() ||
       cues.guess.empty())
@@ -663,6 +663,7 @@ cv::Mat addStrandsOverBackdrop(const cv::Mat& bgr, const cv::Mat& mask, const St
       if (a >= 0.5f && r2 < kStrandResidual * n2) sub.at<uint8_t>(y, x) = 255;
     }
   });
+  if (!reach_on) return out;
   // The reach: the sparse tips beyond kStrandNear, over the backdrop, hang on the hair through
   // gaps of a few px; what unmixes as half hair and is linked to the mask so is added too.
   // Where the figure's smooth non-hair is, an outline against the backdrop unmixes as half
@@ -1396,7 +1397,7 @@ SegmentResult segmentHair(const cv::Mat& bgr, const StrokeLabels& labels,
     if (have_strokes && !labels.not_hair.empty()) cues.not_hair = labels.not_hair.clone();
     if (!off_colour.empty())
       cues.not_hair = cues.not_hair.empty() ? off_colour : (cues.not_hair | off_colour);
-    mask = addStrandsOverBackdrop(bgr, mask, cues, &reached);
+    mask = addStrandsOverBackdrop(bgr, mask, cues, options.reach, &reached);
     // A veil of strands over the neck or cheek (profiles, back views), the fringe over the
     // forehead and frizz over a turned face's far cheek (front views), less than half hair,
     // and the skin's outline against the backdrop were taken for hair: what unmixes as mostly

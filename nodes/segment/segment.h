@@ -70,6 +70,9 @@ struct SegmentOptions {
   /// Add dark locks beside the mask (addDarkLocks; off: the masks come nearer the truth, but
   /// long's strands lose F1 @5 mm 0.024, see README).
   bool dark_locks = false;
+  /// The reach of addStrandsOverBackdrop: sparse tips beyond its 4 px band, linked to the mask
+  /// (off: version 14's masks).
+  bool reach = true;
 };
 
 struct SegmentResult {
@@ -140,10 +143,10 @@ struct StrandCues {
 /// backdrop than the figure's non-hair. Then the reach: the sparse tips up to 30 px from the
 /// guess's hair or the mask (and 3 px from the figure's non-hair), at least half hair by the
 /// same mix or by one with the hair's local colour (the core's mean within 40 px), and linked
-/// to the mask through gaps of at most 4 px, are added too; `reached` (may be null) gets
-/// those. Only adds.
+/// to the mask through gaps of at most 4 px, are added too (unless `reach` is false);
+/// `reached` (may be null) gets those. Only adds.
 cv::Mat addStrandsOverBackdrop(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues& cues,
-                               cv::Mat* reached = nullptr);
+                               bool reach = true, cv::Mat* reached = nullptr);
 /// The pixels of `pixels` linked to `seeds` through gaps of at most 2 * `bridge` px (their
 /// components once dilated by `bridge`, joined with the seeds).
 cv::Mat linkedTo(const cv::Mat& pixels, const cv::Mat& seeds, int bridge);

@@ -372,12 +372,12 @@ TEST(Segment, SparseTipsLinkedToTheHairAreAdded) {
   cues.backdrop = ~(cues.silhouette | tips | tuft | far);
   cues.textured = mask | ring;  // the skin is smooth, its outline an edge
   cues.guess = mask.clone();
-  cv::Mat reached;
-  const cv::Mat out = addStrandsOverBackdrop(img, mask, cues, &reached);
-  EXPECT_EQ(cv::countNonZero(out & mask), cv::countNonZero(mask));  // only adds
-  // Beyond the near band (4 px) the first pass alone takes none of them.
-  cv::Mat near;
+  cv::Mat reached, near;  // the near band: within 4 px of the mask
   cv::dilate(mask, near, cv::getStructuringElement(cv::MORPH_ELLIPSE, {9, 9}));
+  const cv::Mat out = addStrandsOverBackdrop(img, mask, cues, true, &reached);
+  // Without the reach only the near band's are taken (version 14).
+  EXPECT_EQ(cv::countNonZero(addStrandsOverBackdrop(img, mask, cues, false) & tips & ~near), 0);
+  EXPECT_EQ(cv::countNonZero(out & mask), cv::countNonZero(mask));  // only adds
   const cv::Mat beyond = tips & ~near;
   ASSERT_GT(cv::countNonZero(beyond), 60);
   EXPECT_EQ(cv::countNonZero(out & beyond), cv::countNonZero(beyond));
@@ -760,6 +760,7 @@ TEST(Segment, SyntheticCaptureAgainstTruth) {
       opt.dark_locks = true;
       opt.find_face = faceMayShow(std::stod(view));
     }
+    if (std::getenv("HAIRGRAPH_SEGMENT_NO_REACH")) opt.reach = false;  // version 14's masks
     SegmentResult a = segmentHair(photo, StrokeLabels{}, opt);
     const double iou_a = maskIoU(a.mask, truth);
     double iou_s = iou_a;
