@@ -165,7 +165,7 @@ void run(NodeContext& ctx) {
   ctx.progress(1.0);
 }
 
-const NodeDescriptor kDescriptor{kAbiVersion, "segment", 14, &spec, &run};
+const NodeDescriptor kDescriptor{kAbiVersion, "segment", 15, &spec, &run};
 
 }  // namespace
 

@@ -73,6 +73,22 @@ constexpr float kDarkRatioSlack = 0.05f;
 constexpr float kDarkMinL = 3.0f;  ///< darker pixels' b / L is noise
 /// Passes of dropSkinMixes: each reaches kStrandRadius further into a veil over the skin.
 constexpr int kSkinPasses = 3;
+// The veil judged as a region after those passes (tuned on the seven captures, see README).
+constexpr double kVeilSkinSigma = 15.0;    ///< skin and backdrop colours: Gaussian means (px)
+constexpr double kVeilWindow = 3.0;        ///< each pixel's colour averaged at this sigma (px)
+constexpr float kVeilMinSkin = 0.02f;      ///< least Gaussian share of skin around a pixel
+constexpr float kVeilMinBackdrop = 0.01f;  ///< least share of backdrop to be the third colour
+/// Hair share under which a pixel's region is dropped: what is mostly skin (the ear, the
+/// scalp through the crown, the face's rim, the jaw under a few strands). Not the truth's
+/// half: the veil's strands are real, and the hull carves them where a view drops them
+/// (harolongo's strands lost F1 @5 mm 0.017-0.049 at 0.5).
+constexpr float kVeilShare = 0.25f;
+/// The same where a face was found: the lit edge of a lock beside the lit face is darker than
+/// the skin by less than the hair's mean is.
+constexpr float kVeilFaceShare = 0.15f;
+/// No region step when the hair's mean lightness is above this share of the skin's: the
+/// "skin" is then a dark shirt or a shadowed neck, not skin lighter than the strands over it.
+constexpr double kVeilMaxHairToSkin = 0.9;
 
 /// Largest detected face (image coordinates), or an empty rect. Retries on a 2x image when
 /// the face is small.
@@ -517,6 +533,22 @@ bool mixColours(const cv::Mat& lin, const cv::Mat& hair0, const cv::Mat& silhoue
   return true;
 }
 
+/// Normalised Gaussian convolution: the local mean colour of `lin` (CV_32FC3) over the pixels
+/// of `m8` (CV_8U), the weights falling off at `sigma` px; `share` receives their weighted
+/// share (near 0 far from any such pixel).
+cv::Mat gaussianMean(const cv::Mat& lin, const cv::Mat& m8, double sigma, cv::Mat& share) {
+  cv::Mat w, num, w3, d3;
+  m8.convertTo(w, CV_32F, 1.0 / 255);
+  cv::GaussianBlur(w, share, cv::Size(0, 0), sigma);
+  cv::Mat ch[3] = {w, w, w};
+  cv::merge(ch, 3, w3);
+  cv::GaussianBlur(lin.mul(w3), num, cv::Size(0, 0), sigma);
+  const cv::Mat den = cv::max(share, 1e-12f);
+  cv::Mat dc[3] = {den, den, den};
+  cv::merge(dc, 3, d3);
+  return num / d3;
+}
+
 /// The hair's share a of colour c, by least squares c - p = a (hair - p) [+ t (q - p)]: p the
 /// colour behind the hair, q a third colour of the mix when `use_q`. False when hair and p
 /// are too alike to tell; `r2` is the residual's squared length, `n2` |hair - p|^2.
@@ -543,6 +575,68 @@ bool hairShare(const cv::Vec3f& c, const cv::Vec3f& hair, const cv::Vec3f& p, co
 }
 
 }  // namespace detail
+
+namespace {
+
+/// The last step of dropSkinMixes: the truth's half-coverage rule at the scale of a region.
+/// Pixel by pixel, the strands of a veil and the skin between them differ in lightness only,
+/// and the box means need 15 % of smooth skin around a pixel; here each mask pixel's colour
+/// is averaged over a few pixels (the veil's density there) and unmixed into the hair's mean,
+/// the skin's Gaussian mean (reaching wherever some smooth skin is within a few sigma) and
+/// the backdrop's; under kVeilShare hair (kVeilFaceShare where a face was found), with the
+/// pixel's own colour under half hair too, it is dropped.
+/// `sub` is the mask (modified), `skin_allowed` the face's skin colours (may be empty).
+void dropVeilRegions(const cv::Mat& lin, cv::Mat& sub, const cv::Mat& silhouette,
+                     const cv::Mat& textured, const cv::Mat& backdrop, const cv::Mat& skin_allowed,
+                     const cv::Mat& kept, bool face_found) {
+  cv::Mat skin = silhouette & ~textured & ~sub & ~backdrop;
+  if (!skin_allowed.empty()) skin &= skin_allowed;
+  cv::Mat core;
+  cv::erode(sub, core,
+            cv::getStructuringElement(cv::MORPH_ELLIPSE,
+                                      cv::Size(2 * kCoverageCore + 1, 2 * kCoverageCore + 1)));
+  if (cv::countNonZero(core) < 200 || cv::countNonZero(skin) < 200) return;
+  const cv::Scalar hm = cv::mean(lin, core), sm = cv::mean(lin, skin);
+  // Skin seen through strands is lighter than they are; where the smooth "skin" is as dark as
+  // the hair (a shirt, a neck in the hair's shadow: back views), there is nothing to unmix.
+  if (hm[0] + hm[1] + hm[2] > kVeilMaxHairToSkin * (sm[0] + sm[1] + sm[2])) return;
+  const cv::Vec3f hair{float(hm[0]), float(hm[1]), float(hm[2])};
+  const float hair_sum = hair[0] + hair[1] + hair[2];
+  cv::Mat have_skin, have_backdrop, skin_mean, backdrop_mean, colour;
+  tbb::parallel_invoke(
+      [&] { skin_mean = detail::gaussianMean(lin, skin, kVeilSkinSigma, have_skin); },
+      [&] { backdrop_mean = detail::gaussianMean(lin, backdrop, kVeilSkinSigma, have_backdrop); },
+      [&] { cv::GaussianBlur(lin, colour, cv::Size(0, 0), kVeilWindow); });
+  const float share = face_found ? kVeilFaceShare : kVeilShare;
+  const cv::Mat before = sub.clone();
+  // Each pixel reads the inputs and writes only itself: rows in parallel.
+  tbb::parallel_for(0, sub.rows, [&](int y) {
+    for (int x = 0; x < sub.cols; ++x) {
+      if (!before.at<uint8_t>(y, x) || kept.at<uint8_t>(y, x)) continue;
+      if (have_skin.at<float>(y, x) < kVeilMinSkin) continue;
+      // The same test locally: smooth patches of the hair's own shadows pass for skin in a
+      // turned view (the face's skin colours hold the hair's browns), and a dark lock beside
+      // one unmixes as all "skin" (sintel 315's far lock, 0.920 -> 0.830 without this).
+      const cv::Vec3f s = skin_mean.at<cv::Vec3f>(y, x);
+      if (hair_sum > kVeilMaxHairToSkin * (s[0] + s[1] + s[2])) continue;
+      float a, r2, n2;
+      if (!detail::hairShare(colour.at<cv::Vec3f>(y, x), hair, s, backdrop_mean.at<cv::Vec3f>(y, x),
+                             have_backdrop.at<float>(y, x) > kVeilMinBackdrop, a, r2, n2))
+        continue;  // hair and skin alike: no telling
+      if (a >= share || r2 >= kStrandResidual * n2) continue;
+      // A strand on its own, among sparse ones, is hair by the truth's rule even where its
+      // region is mostly skin: the pixel's own colour must say skin too.
+      float a1, r1, m1;
+      if (detail::hairShare(lin.at<cv::Vec3f>(y, x), hair, s, backdrop_mean.at<cv::Vec3f>(y, x),
+                            have_backdrop.at<float>(y, x) > kVeilMinBackdrop, a1, r1, m1) &&
+          a1 >= 0.5f)
+        continue;
+      sub.at<uint8_t>(y, x) = 0;
+    }
+  });
+}
+
+}  // namespace
 
 cv::Mat dropSkinMixes(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues& cues,
                       const cv::Mat& keep, const cv::Rect& face) {
@@ -571,6 +665,7 @@ cv::Mat dropSkinMixes(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues&
         allowed.at<uint8_t>(y, x) = skin.distance(lab.at<cv::Vec3f>(y, x)) < kColourGate ? 255 : 0;
     });
   }
+  const cv::Mat face_skin = allowed.clone();  // the passes below widen `allowed`
   const cv::Mat kept = keep.empty() ? cv::Mat::zeros(sub.size(), CV_8U) : cv::Mat(keep(roi));
   // A veil wider than the skin's neighbourhood is peeled in passes: each pass's dropped
   // pixels join the skin, sampled as the skin colour their unmixing used (their own colour
@@ -602,6 +697,8 @@ cv::Mat dropSkinMixes(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues&
     textured &= ~dropped;
     if (!allowed.empty()) allowed |= dropped;
   }
+  dropVeilRegions(lin, sub, cues.silhouette(roi), cues.textured(roi), backdrop, face_skin, kept,
+                  !face.empty());
   return out;
 }
 

@@ -567,6 +567,60 @@ TEST(Segment, AWideVeilOverTheSkinIsDroppedInPasses) {
   EXPECT_LT(cv::countNonZero(out & veil), 0.05 * cv::countNonZero(veil));
 }
 
+// The region step after the passes: an ear (skin in the mask, textured) beside only a thin strip
+// of smooth skin (7 % of the passes' 81 x 81 box, under their 15 % floor) unmixes, its colour
+// averaged over a few pixels, as skin and is dropped; a dark lock beside a smooth patch of the
+// hair's own shadow (darker than the hair, so no skin seen through strands) stays, as does the
+// dense hair round both.
+TEST(Segment, SkinRegionsBesideLittleSmoothSkinAreDropped) {
+  const int W = 320, H = 220;
+  const cv::Vec3b bg = kMixBackdrop, hair = kMixHair, skin = kMixSkin, shadow(20, 28, 40);
+  const cv::Vec3b dark = mix(hair, shadow, 0.2);
+  cv::Mat img(H, W, CV_8UC3, cv::Scalar(bg[0], bg[1], bg[2]));
+  cv::Mat mask = cv::Mat::zeros(H, W, CV_8U), strip = mask.clone(), ear = mask.clone(),
+          patch = mask.clone(), lock = mask.clone();
+  strip(cv::Rect(150, 0, 6, H)).setTo(255);
+  ear(cv::Rect(156, 60, 30, 80)).setTo(255);
+  patch(cv::Rect(260, 150, 20, 20)).setTo(255);
+  lock(cv::Rect(280, 140, 20, 40)).setTo(255);
+  mask.colRange(20, W).setTo(255);
+  mask &= ~(strip | patch);
+  const cv::Mat dense = mask & ~(ear | lock);
+  cv::RNG rng(17);
+  auto noisy = [&](const cv::Vec3b& c) {
+    const int d = rng.uniform(-8, 9);
+    return cv::Vec3b(cv::saturate_cast<uint8_t>(c[0] + d), cv::saturate_cast<uint8_t>(c[1] + d),
+                     cv::saturate_cast<uint8_t>(c[2] + d));
+  };
+  for (int y = 0; y < H; ++y)
+    for (int x = 20; x < W; ++x) {
+      cv::Vec3b& p = img.at<cv::Vec3b>(y, x);
+      if (strip.at<uint8_t>(y, x))
+        p = skin;
+      else if (patch.at<uint8_t>(y, x))
+        p = shadow;
+      else if (ear.at<uint8_t>(y, x))
+        p = noisy(skin);
+      else if (lock.at<uint8_t>(y, x))
+        p = noisy(dark);
+      else
+        p = noisy(hair);
+    }
+  StrandCues cues;
+  cues.backdrop = cv::Mat::zeros(H, W, CV_8U);
+  cues.backdrop.colRange(0, 20).setTo(255);
+  cues.silhouette = ~cues.backdrop;
+  cues.textured = mask.clone();
+  const cv::Mat out = dropSkinMixes(img, mask, cues, cv::Mat());
+  EXPECT_EQ(cv::countNonZero(out & ~mask), 0);  // only removes
+  EXPECT_LT(cv::countNonZero(out & ear), 0.2 * cv::countNonZero(ear));
+  EXPECT_EQ(cv::countNonZero(out & lock), cv::countNonZero(lock));
+  EXPECT_GT(cv::countNonZero(out & dense), 0.97 * cv::countNonZero(dense));
+  // The user's hair stays.
+  const cv::Mat kept = dropSkinMixes(img, mask, cues, ear);
+  EXPECT_EQ(cv::countNonZero(kept & ear), cv::countNonZero(ear));
+}
+
 // In a front view the face's skin colours say what skin is: a smooth patch of lit hair inside a
 // lock (GrabCut left it out of the mask) is no skin, so the lock's pixels beside it, mixes of
 // the lock's shadowed and lit colours, stay; the fringe over the face's skin still goes
@@ -685,6 +739,10 @@ TEST(Segment, SyntheticCaptureAgainstTruth) {
     const cv::Mat &photo = tv.photo, &truth = tv.truth;
     SegmentOptions opt;
     opt.view = view;
+    if (std::getenv("HAIRGRAPH_SEGMENT_GRAPH")) {  // the shipped graph's settings
+      opt.dark_locks = true;
+      opt.find_face = faceMayShow(std::stod(view));
+    }
     SegmentResult a = segmentHair(photo, StrokeLabels{}, opt);
     const double iou_a = maskIoU(a.mask, truth);
     double iou_s = iou_a;
