@@ -89,6 +89,8 @@ constexpr float kVeilFaceShare = 0.15f;
 /// No region step when the hair's mean lightness is above this share of the skin's: the
 /// "skin" is then a dark shirt or a shadowed neck, not skin lighter than the strands over it.
 constexpr double kVeilMaxHairToSkin = 0.9;
+/// The pixel's own colour is tested too only where the backdrop's Gaussian share is under this.
+constexpr float kVeilOwnColourBackdrop = 0.1f;
 
 /// Largest detected face (image coordinates), or an empty rect. Retries on a 2x image when
 /// the face is small.
@@ -625,9 +627,11 @@ void dropVeilRegions(const cv::Mat& lin, cv::Mat& sub, const cv::Mat& silhouette
         continue;  // hair and skin alike: no telling
       if (a >= share || r2 >= kStrandResidual * n2) continue;
       // A strand on its own, among sparse ones, is hair by the truth's rule even where its
-      // region is mostly skin: the pixel's own colour must say skin too.
+      // region is mostly skin: the pixel's own colour must say skin too. Not beside the
+      // backdrop: the face's rim there is shaded as dark as half hair, pixel by pixel.
       float a1, r1, m1;
-      if (detail::hairShare(lin.at<cv::Vec3f>(y, x), hair, s, backdrop_mean.at<cv::Vec3f>(y, x),
+      if (have_backdrop.at<float>(y, x) < kVeilOwnColourBackdrop &&
+          detail::hairShare(lin.at<cv::Vec3f>(y, x), hair, s, backdrop_mean.at<cv::Vec3f>(y, x),
                             have_backdrop.at<float>(y, x) > kVeilMinBackdrop, a1, r1, m1) &&
           a1 >= 0.5f)
         continue;

@@ -150,7 +150,8 @@ cv::Mat addStrandsOverBackdrop(const cv::Mat& bgr, const cv::Mat& mask, const St
 /// lock beside a face would otherwise. Last, the veil as a region: each mask pixel's colour
 /// averaged at sigma 3 px is unmixed the same way, with the skin's Gaussian mean (sigma 15 px,
 /// wherever it holds 2 % of skin); a pixel under a quarter hair (0.15 with a face) whose own
-/// colour is under half hair too is dropped, where the skin is lighter than the hair.
+/// colour is under half hair too (unless the backdrop is near) is dropped, where the skin is
+/// lighter than the hair.
 cv::Mat dropSkinMixes(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues& cues,
                       const cv::Mat& keep, const cv::Rect& face = cv::Rect());
 

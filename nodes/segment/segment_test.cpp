@@ -621,6 +621,39 @@ TEST(Segment, SkinRegionsBesideLittleSmoothSkinAreDropped) {
   EXPECT_EQ(cv::countNonZero(kept & ear), cv::countNonZero(ear));
 }
 
+// The face's rim against the backdrop, shaded at the silhouette's edge: one by one its pixels
+// are as dark as half hair, but beside the backdrop the pixel's own colour is no test (the
+// mix there holds the backdrop), and its region unmixes as skin and backdrop: dropped
+// (harolongo 135's jaw line, 0.832 -> 0.835). The dense hair beyond the skin stays.
+TEST(Segment, ShadedRimAgainstTheBackdropIsDropped) {
+  const int W = 140, H = 100;
+  const cv::Vec3b bg = kMixBackdrop, hair = kMixHair, skin = kMixSkin;
+  const cv::Vec3b shaded = mix(cv::Vec3b(0, 0, 0), skin, 0.55);
+  cv::Mat img(H, W, CV_8UC3, cv::Scalar(skin[0], skin[1], skin[2]));
+  img.colRange(0, 20).setTo(cv::Scalar(bg[0], bg[1], bg[2]));
+  img.colRange(20, 23).setTo(cv::Scalar(shaded[0], shaded[1], shaded[2]));
+  cv::Mat rim = cv::Mat::zeros(H, W, CV_8U), dense = rim.clone();
+  rim.colRange(20, 23).setTo(255);
+  dense.colRange(80, W).setTo(255);
+  cv::RNG rng(19);
+  for (int y = 0; y < H; ++y)
+    for (int x = 80; x < W; ++x) {
+      const int d = rng.uniform(-8, 9);
+      img.at<cv::Vec3b>(y, x) = cv::Vec3b(cv::saturate_cast<uint8_t>(hair[0] + d),
+                                          cv::saturate_cast<uint8_t>(hair[1] + d),
+                                          cv::saturate_cast<uint8_t>(hair[2] + d));
+    }
+  const cv::Mat mask = rim | dense;
+  StrandCues cues;
+  cues.backdrop = cv::Mat::zeros(H, W, CV_8U);
+  cues.backdrop.colRange(0, 20).setTo(255);
+  cues.silhouette = ~cues.backdrop;
+  cues.textured = mask.clone();  // the edge gives the rim texture
+  const cv::Mat out = dropSkinMixes(img, mask, cues, cv::Mat());
+  EXPECT_LT(cv::countNonZero(out & rim), 0.2 * cv::countNonZero(rim));
+  EXPECT_GT(cv::countNonZero(out & dense), 0.97 * cv::countNonZero(dense));
+}
+
 // In a front view the face's skin colours say what skin is: a smooth patch of lit hair inside a
 // lock (GrabCut left it out of the mask) is no skin, so the lock's pixels beside it, mixes of
 // the lock's shadowed and lit colours, stay; the fringe over the face's skin still goes
