@@ -53,9 +53,9 @@ const NodeSpec& spec() {
                     "max BGR distance of a stroke pixel to its palette colour (JPEG tolerance)"),
           boolParam("dark_locks", "false",
                     "add dark locks GrabCut lost beside the mask (ours; truer masks, see README)"),
-          boolParam("reach", "true",
+          boolParam("reach", "false",
                     "add the sparse tips over the backdrop beyond the 4 px band, linked to the "
-                    "mask (ours; see README, \"The reach\")"),
+                    "mask (ours; truer masks, strands a little down: see README, \"The reach\")"),
       }};
   return s;
 }

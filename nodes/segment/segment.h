@@ -71,8 +71,9 @@ struct SegmentOptions {
   /// long's strands lose F1 @5 mm 0.024, see README).
   bool dark_locks = false;
   /// The reach of addStrandsOverBackdrop: sparse tips beyond its 4 px band, linked to the mask
-  /// (off: version 14's masks).
-  bool reach = true;
+  /// (on: truer masks, but the strands lose F1 @5 mm 0.002 on average over hull grids, see
+  /// README "The reach").
+  bool reach = false;
 };
 
 struct SegmentResult {
@@ -146,7 +147,7 @@ struct StrandCues {
 /// to the mask through gaps of at most 4 px, are added too (unless `reach` is false);
 /// `reached` (may be null) gets those. Only adds.
 cv::Mat addStrandsOverBackdrop(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues& cues,
-                               bool reach = true, cv::Mat* reached = nullptr);
+                               bool reach = false, cv::Mat* reached = nullptr);
 /// The pixels of `pixels` linked to `seeds` through gaps of at most 2 * `bridge` px (their
 /// components once dilated by `bridge`, joined with the seeds).
 cv::Mat linkedTo(const cv::Mat& pixels, const cv::Mat& seeds, int bridge);

@@ -847,7 +847,7 @@ TEST(Segment, SyntheticCaptureAgainstTruth) {
       opt.dark_locks = true;
       opt.find_face = faceMayShow(std::stod(view));
     }
-    if (std::getenv("HAIRGRAPH_SEGMENT_NO_REACH")) opt.reach = false;  // version 14's masks
+    if (std::getenv("HAIRGRAPH_SEGMENT_REACH")) opt.reach = true;  // the reach (off by default)
     SegmentResult a = segmentHair(photo, StrokeLabels{}, opt);
     const double iou_a = maskIoU(a.mask, truth);
     double iou_s = iou_a;
