@@ -271,6 +271,20 @@ cv::Vec3b mix(const cv::Vec3b& f, const cv::Vec3b& b, double a) {
   return out;
 }
 
+/// Dense hair in `r`: the hair's colour with +-10 of noise per pixel (row by row from `rng`),
+/// marked in `mask`.
+void paintDenseHair(cv::Mat& img, cv::Mat& mask, const cv::Rect& r, const cv::Vec3b& hair,
+                    cv::RNG& rng) {
+  for (int y = r.y; y < r.y + r.height; ++y)
+    for (int x = r.x; x < r.x + r.width; ++x) {
+      const int d = rng.uniform(-10, 11);
+      img.at<cv::Vec3b>(y, x) = cv::Vec3b(cv::saturate_cast<uint8_t>(hair[0] + d),
+                                          cv::saturate_cast<uint8_t>(hair[1] + d),
+                                          cv::saturate_cast<uint8_t>(hair[2] + d));
+      mask.at<uint8_t>(y, x) = 255;
+    }
+}
+
 }  // namespace
 
 // Sparse strands over the plain background: a pixel at least half covered by hair (the
@@ -283,14 +297,8 @@ TEST(Segment, StrandsOverTheBackdropAreAddedByTheirCoverage) {
   cv::Mat mask = cv::Mat::zeros(H, W, CV_8U), dense = mask.clone(), thin = mask.clone(),
           sparse = mask.clone(), skin_disc = mask.clone();
   cv::RNG rng(5);
+  paintDenseHair(img, mask, cv::Rect(40, 40, 60, 120), hair, rng);
   for (int y = 40; y < 160; ++y) {
-    for (int x = 40; x < 100; ++x) {  // the dense hair, textured
-      const int d = rng.uniform(-10, 11);
-      img.at<cv::Vec3b>(y, x) = cv::Vec3b(cv::saturate_cast<uint8_t>(hair[0] + d),
-                                          cv::saturate_cast<uint8_t>(hair[1] + d),
-                                          cv::saturate_cast<uint8_t>(hair[2] + d));
-      mask.at<uint8_t>(y, x) = 255;
-    }
     for (int x = 104; x < 136; x += 4) {  // one-pixel strands: 80 % and 30 % covered
       const bool full = (x / 4) % 2 == 0;
       img.at<cv::Vec3b>(y, x) = mix(hair, bg, full ? 0.8 : 0.3);
@@ -336,14 +344,7 @@ TEST(Segment, SparseTipsLinkedToTheHairAreAdded) {
   cv::Mat mask = cv::Mat::zeros(H, W, CV_8U), tips = mask.clone(), tuft = mask.clone(),
           far = mask.clone(), block = mask.clone();
   cv::RNG rng(7);
-  for (int y = 40; y < 140; ++y)
-    for (int x = 40; x < 100; ++x) {  // the dense hair, textured
-      const int d = rng.uniform(-10, 11);
-      img.at<cv::Vec3b>(y, x) = cv::Vec3b(cv::saturate_cast<uint8_t>(hair[0] + d),
-                                          cv::saturate_cast<uint8_t>(hair[1] + d),
-                                          cv::saturate_cast<uint8_t>(hair[2] + d));
-      mask.at<uint8_t>(y, x) = 255;
-    }
+  paintDenseHair(img, mask, cv::Rect(40, 40, 60, 100), hair, rng);
   auto tip = [&](cv::Mat& which, int x, int y) {
     img.at<cv::Vec3b>(y, x) = mix(hair, bg, 0.8);
     which.at<uint8_t>(y, x) = 255;
@@ -560,14 +561,7 @@ TEST(Segment, SkinUnderAVeilOfStrandsIsDropped) {
   cv::Mat dense = cv::Mat::zeros(H, W, CV_8U), veil = dense.clone(), covered = dense.clone(),
           between = dense.clone();
   cv::RNG rng(9);
-  for (int y = 20; y < 180; ++y)  // the dense hair, beside the backdrop
-    for (int x = 20; x < 100; ++x) {
-      const int d = rng.uniform(-10, 11);
-      img.at<cv::Vec3b>(y, x) = cv::Vec3b(cv::saturate_cast<uint8_t>(hair[0] + d),
-                                          cv::saturate_cast<uint8_t>(hair[1] + d),
-                                          cv::saturate_cast<uint8_t>(hair[2] + d));
-      dense.at<uint8_t>(y, x) = 255;
-    }
+  paintDenseHair(img, dense, cv::Rect(20, 20, 80, 160), hair, rng);  // beside the backdrop
   for (int y = 80; y < 120; ++y) {     // the veil, skin above and below it within 40 px
     for (int x = 100; x < 140; ++x) {  // strands 30 % over their pixels, every other column
       if (x % 2 == 0) img.at<cv::Vec3b>(y, x) = mix(hair, skin, 0.3);
@@ -606,14 +600,8 @@ TEST(Segment, AWideVeilOverTheSkinIsDroppedInPasses) {
   img.colRange(0, 20).setTo(cv::Scalar(bg[0], bg[1], bg[2]));
   cv::Mat dense = cv::Mat::zeros(H, W, CV_8U), covered = dense.clone(), veil = dense.clone();
   cv::RNG rng(13);
+  paintDenseHair(img, dense, cv::Rect(20, 0, 140, H), hair, rng);  // the full height
   for (int y = 0; y < H; ++y) {
-    for (int x = 20; x < 160; ++x) {  // the dense hair, the full height
-      const int d = rng.uniform(-10, 11);
-      img.at<cv::Vec3b>(y, x) = cv::Vec3b(cv::saturate_cast<uint8_t>(hair[0] + d),
-                                          cv::saturate_cast<uint8_t>(hair[1] + d),
-                                          cv::saturate_cast<uint8_t>(hair[2] + d));
-      dense.at<uint8_t>(y, x) = 255;
-    }
     for (int x = 160; x < 180; x += 2) {  // strands 80 % over their pixels, every other column
       img.at<cv::Vec3b>(y, x) = mix(hair, skin, 0.8);
       img.at<cv::Vec3b>(y, x + 1) = mix(hair, skin, 0.8);
@@ -736,14 +724,7 @@ TEST(Segment, SkinUnderAVeilInAFrontViewIsTheFacesSkin) {
   cv::Mat lock = cv::Mat::zeros(H, W, CV_8U), patch = lock.clone(), edge = lock.clone(),
           veil = lock.clone();
   cv::RNG rng(11);
-  for (int y = 0; y < H; ++y)  // the lock, the full height, beside the backdrop
-    for (int x = 20; x < 130; ++x) {
-      const int d = rng.uniform(-10, 11);
-      img.at<cv::Vec3b>(y, x) = cv::Vec3b(cv::saturate_cast<uint8_t>(hair[0] + d),
-                                          cv::saturate_cast<uint8_t>(hair[1] + d),
-                                          cv::saturate_cast<uint8_t>(hair[2] + d));
-      lock.at<uint8_t>(y, x) = 255;
-    }
+  paintDenseHair(img, lock, cv::Rect(20, 0, 110, H), hair, rng);  // the lock, beside the backdrop
   // Inside it a smooth lit patch (off the mask) and, beside it, pixels 30 % shadowed hair.
   patch(cv::Rect(35, 70, 30, 60)).setTo(255);
   img.setTo(cv::Scalar(lit[0], lit[1], lit[2]), patch);
