@@ -333,8 +333,8 @@ TEST(Segment, StrandsOverTheBackdropAreAddedByTheirCoverage) {
   EXPECT_EQ(cv::countNonZero(addStrandsOverBackdrop(img, mask, cues) & thin), 0);
 }
 
-// The reach (node version 15): sparse tips beyond the near band, over the backdrop, each
-// pixel 80 % covered with a 2 px gap to the next, are added when a chain of them links them to
+// The reach (param `reach`, off by default): sparse tips beyond the near band, over the backdrop,
+// each pixel 80 % covered with a 2 px gap to the next, are added when a chain of them links them to
 // the hair; a tuft as well covered but with 5 px gaps to everything, tips beyond 30 px, and a
 // skin block's outline against the backdrop (half and half, within the reach) are not.
 TEST(Segment, SparseTipsLinkedToTheHairAreAdded) {
