@@ -503,11 +503,21 @@ cv::Mat refineByCoverage(const cv::Mat& bgr, const cv::Mat& mask, const cv::Mat&
 
 namespace detail {
 
+/// The mask's core: `m` eroded by kCoverageCore px (its boundary pixels are mixes already).
+cv::Mat maskCore(const cv::Mat& m) {
+  cv::Mat core;
+  cv::erode(m, core,
+            cv::getStructuringElement(cv::MORPH_ELLIPSE,
+                                      cv::Size(2 * kCoverageCore + 1, 2 * kCoverageCore + 1)));
+  return core;
+}
+
 /// The colours a pixel near the hair mixes: the hair's (the mean over the mask's core: its
 /// boundary pixels are mixes already) and, around each pixel, the backdrop's and the
 /// figure's smooth non-hair's (skin, clothes; only `skin_allowed`'s pixels when that is
 /// given), with their shares of the neighbourhood.
 struct MixColours {
+  cv::Mat core;  ///< the mask's core, where the hair's colour is sampled
   cv::Vec3f hair;
   cv::Mat backdrop, skin, have_backdrop, have_skin;
 };
@@ -516,12 +526,9 @@ struct MixColours {
 bool mixColours(const cv::Mat& lin, const cv::Mat& hair0, const cv::Mat& silhouette,
                 const cv::Mat& textured, const cv::Mat& backdrop, MixColours& mc,
                 const cv::Mat& skin_allowed = cv::Mat()) {
-  cv::Mat core;
-  cv::erode(hair0, core,
-            cv::getStructuringElement(cv::MORPH_ELLIPSE,
-                                      cv::Size(2 * kCoverageCore + 1, 2 * kCoverageCore + 1)));
-  if (cv::countNonZero(core) < 200) return false;
-  const cv::Scalar hair_mean = cv::mean(lin, core);
+  mc.core = maskCore(hair0);
+  if (cv::countNonZero(mc.core) < 200) return false;
+  const cv::Scalar hair_mean = cv::mean(lin, mc.core);
   mc.hair = {float(hair_mean[0]), float(hair_mean[1]), float(hair_mean[2])};
   cv::Mat skin = silhouette & ~textured & ~hair0 & ~backdrop;
   if (!skin_allowed.empty()) skin &= skin_allowed;
@@ -597,10 +604,7 @@ void dropVeilRegions(const cv::Mat& lin, cv::Mat& sub, const cv::Mat& silhouette
                      const cv::Mat& kept, bool face_found) {
   cv::Mat skin = silhouette & ~textured & ~sub & ~backdrop;
   if (!skin_allowed.empty()) skin &= skin_allowed;
-  cv::Mat core;
-  cv::erode(sub, core,
-            cv::getStructuringElement(cv::MORPH_ELLIPSE,
-                                      cv::Size(2 * kCoverageCore + 1, 2 * kCoverageCore + 1)));
+  const cv::Mat core = detail::maskCore(sub);
   if (cv::countNonZero(core) < 200 || cv::countNonZero(skin) < 200) return;
   const cv::Scalar hm = cv::mean(lin, core), sm = cv::mean(lin, skin);
   // Skin seen through strands is lighter than they are; where the smooth "skin" is as dark as
@@ -777,11 +781,8 @@ cv::Mat addStrandsOverBackdrop(const cv::Mat& bgr, const cv::Mat& mask, const St
       [&] { cv::distanceTransform(~removeSpecks(non_hair, kStrandSpeck), d_skin, cv::DIST_L2, 3); },
       [&] { cv::distanceTransform(~(guess | sub), d_seed, cv::DIST_L2, 3); },
       [&] {
-        cv::Mat core, wc;
-        cv::erode(hair0, core,
-                  cv::getStructuringElement(
-                      cv::MORPH_ELLIPSE, cv::Size(2 * kCoverageCore + 1, 2 * kCoverageCore + 1)));
-        core.convertTo(wc, CV_32F, 1.0 / 255);
+        cv::Mat wc;  // the core mixColours sampled the hair's mean in
+        mc.core.convertTo(wc, CV_32F, 1.0 / 255);
         local_hair = weightedMean(lin, wc, kStrandRadius, have_local);
       });
   cv::Mat open = textured | ~sil;
@@ -893,10 +894,7 @@ cv::Mat addDarkLocks(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues& 
   cv::Mat sub = out(roi);  // a view: additions land in `out`
   const cv::Mat lab = toLab(bgr(roi).clone());
   // The hair's chromaticities and its lightness quantile, from the mask's core.
-  cv::Mat core;
-  cv::erode(sub, core,
-            cv::getStructuringElement(cv::MORPH_ELLIPSE,
-                                      cv::Size(2 * kCoverageCore + 1, 2 * kCoverageCore + 1)));
+  const cv::Mat core = detail::maskCore(sub);
   std::vector<cv::Vec3f> chroma;
   std::vector<float> light;
   for (int y = 0; y < sub.rows; y += 2)
