@@ -29,13 +29,13 @@ nodes:
       mask: capture.mask
       guess: guess.guess
       face: guess.face
-    params: { dark_locks: true }   # as graphs/default.yaml
+    params: { dark_locks: true, reach: true, veil_share: 0.5, veil_face_share: 0.3 }   # as graphs/default.yaml
   orient2d:
     type: orient2d
     foreach: views
     inputs:
       image: segment.grey
-      mask: segment.mask
+      mask: segment.silhouette
     params: { refine: 0 }   # as graphs/default.yaml
   landmarks:
     type: landmarks
@@ -55,13 +55,13 @@ nodes:
   hull:
     type: hull
     inputs:
-      masks: segment.mask
+      masks: segment.silhouette
     params: { min_views: 5 }   # as graphs/default.yaml
   orient3d:
     type: orient3d
     inputs:
       orient: orient2d.orient
-      masks: segment.mask
+      masks: segment.silhouette
       grid: hull.grid
   diffuse:
     type: diffuse

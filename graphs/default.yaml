@@ -38,13 +38,20 @@ nodes:
     # Long's 0.800 -> 0.776 of session 11 was the hull grid's alignment noise: over hull
     # resolutions 86-94 long's F1 spreads over 0.06 either way (nodes/trace/README.md,
     # "Grid-alignment noise").
-    params: { dark_locks: true }
+    # The mask and the silhouette (ours; nodes/segment/README.md, "Mask and silhouette"): the
+    # mask, which people check and hairgraph-eval scores, takes the sparse tips over the
+    # backdrop (reach) and drops the veil over the skin under half hair (a third where a face
+    # was found), as the truth's rule; the 3D stages below take the silhouette, which keeps
+    # both as before (the veil's strands are real, and the hull would carve them). Mask IoU
+    # with no strokes: views >= 0.85 53 -> 54 of 56 (curly 045 0.840 -> 0.866), mean curly
+    # 0.900 -> 0.917, wavy 0.888 -> 0.904, short 0.939 -> 0.947; the strands are the same.
+    params: { dark_locks: true, reach: true, veil_share: 0.5, veil_face_share: 0.3 }
   orient2d:
     type: orient2d
     foreach: views
     inputs:
       image: segment.grey
-      mask: segment.mask
+      mask: segment.silhouette
     # The paper refines 3 times; on every synthetic capture measured, refinement only adds
     # wrong patches (nodes/orient2d/README.md). End to end on samples/bob: F1 at 5 mm/30 deg
     # 0.58 with refine 3, 0.72 with refine 0.
@@ -67,7 +74,7 @@ nodes:
   hull:
     type: hull
     inputs:
-      masks: segment.mask
+      masks: segment.silhouette
     # The paper keeps a voxel seen as hair in more than 3 of 8 views. Opposite orthographic
     # views share one silhouette, so that is 2 of 4 directions and the hull bulges into a
     # star 3x the hair's volume; strands then run out into the bulges. More than 5 of 8
@@ -77,7 +84,7 @@ nodes:
     type: orient3d
     inputs:
       orient: orient2d.orient
-      masks: segment.mask
+      masks: segment.silhouette
       grid: hull.grid
   # diffuse's node defaults (version 4, nodes/diffuse/README.md) flatten the observed outer
   # voxels along the hull where their direction, walked down from the roots, leaves the hull
@@ -101,7 +108,7 @@ nodes:
     inputs:
       grid: diffuse.grid
       growth: pose.growth
-      masks: segment.mask
+      masks: segment.silhouette
       head_depth: headdepth.depth
       pose: pose.pose  # depth_max_cm (ours) is measured in template cm
     # Two tests of ours (node defaults; nodes/trace/README.md): depth_max 10 ends tails that
@@ -194,6 +201,7 @@ outputs:
   pictures/masks/{view}.png: segment.overlay
   pictures/strands/{view}.png: overlay.picture
   stages/masks/{view}.png: segment.mask
+  stages/silhouettes/{view}.png: segment.silhouette
   stages/orient/{view}.exr: orient2d.orient
   stages/landmarks/{view}.yaml: landmarks.landmarks
   stages/pose.yaml: pose.pose

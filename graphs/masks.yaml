@@ -24,7 +24,7 @@ nodes:
     foreach: views
     inputs:
       image: segment.grey
-      mask: segment.mask
+      mask: segment.silhouette
     # The paper refines 3 times; on every synthetic capture measured, refinement only adds
     # wrong patches (nodes/orient2d/README.md). End to end on samples/bob: F1 at 5 mm/30 deg
     # 0.58 with refine 3, 0.72 with refine 0.
@@ -47,7 +47,7 @@ nodes:
   hull:
     type: hull
     inputs:
-      masks: segment.mask
+      masks: segment.silhouette
     # The paper keeps a voxel seen as hair in more than 3 of 8 views. Opposite orthographic
     # views share one silhouette, so that is 2 of 4 directions and the hull bulges into a
     # star 3x the hair's volume; strands then run out into the bulges. More than 5 of 8
@@ -57,7 +57,7 @@ nodes:
     type: orient3d
     inputs:
       orient: orient2d.orient
-      masks: segment.mask
+      masks: segment.silhouette
       grid: hull.grid
   diffuse:
     type: diffuse
@@ -77,7 +77,7 @@ nodes:
     inputs:
       grid: diffuse.grid
       growth: pose.growth
-      masks: segment.mask
+      masks: segment.silhouette
       head_depth: headdepth.depth
   trim:
     type: trim

@@ -33,13 +33,14 @@ nodes:
       mask: capture.mask
       guess: guess.guess
       face: guess.face
-    params: { working_height: 360, iterations: 3, dark_locks: true }  # as graphs/default.yaml
+    params: { working_height: 360, iterations: 3, dark_locks: true, reach: true, veil_share: 0.5,
+              veil_face_share: 0.3 }  # as graphs/default.yaml
   orient2d:
     type: orient2d
     foreach: views
     inputs:
       image: segment.grey
-      mask: segment.mask
+      mask: segment.silhouette
     params: { supersample: 4, refine: 0 }
   landmarks:
     type: landmarks
@@ -60,7 +61,7 @@ nodes:
   hull:
     type: hull
     inputs:
-      masks: segment.mask
+      masks: segment.silhouette
     # The paper keeps a voxel seen as hair in more than 3 of 8 views. Opposite orthographic
     # views share one silhouette, so that is 2 of 4 directions and the hull bulges into a
     # star 3x the hair's volume; strands then run out into the bulges. More than 5 of 8
@@ -70,7 +71,7 @@ nodes:
     type: orient3d
     inputs:
       orient: orient2d.orient
-      masks: segment.mask
+      masks: segment.silhouette
       grid: hull.grid
   diffuse:
     type: diffuse
@@ -90,7 +91,7 @@ nodes:
     inputs:
       grid: diffuse.grid
       growth: pose.growth
-      masks: segment.mask
+      masks: segment.silhouette
       head_depth: headdepth.depth
   trim:
     type: trim

@@ -34,9 +34,15 @@ const NodeSpec& spec() {
           optionalInput("face", port::kFile, "the guess's face box (guess.face)"),
       },
       {
-          outputPort("mask", port::kMask, "hair mask at working height, 255 = hair", ".png"),
+          outputPort("mask", port::kMask,
+                     "hair mask at working height, 255 = hair (at least half of a pixel)", ".png"),
+          outputPort("silhouette", port::kMask,
+                     "the mask the 3D stages take (hull, orientations, trace): without the "
+                     "reach's tips and the veil under veil_share hair (README)",
+                     ".png"),
           outputPort("grey", port::kImage,
-                     "segmented grey photo (brightness preset applied), 0 outside", ".png"),
+                     "segmented grey photo (brightness preset applied), 0 off the silhouette",
+                     ".png"),
           outputPort("photo", port::kImage, "the colour photo at working height", ".png"),
           outputPort("overlay", port::kImage, "picture for people: mask and strokes over the photo",
                      ".png"),
@@ -55,7 +61,12 @@ const NodeSpec& spec() {
                     "add dark locks GrabCut lost beside the mask (ours; truer masks, see README)"),
           boolParam("reach", "false",
                     "add the sparse tips over the backdrop beyond the 4 px band, linked to the "
-                    "mask (ours; truer masks, strands a little down: see README, \"The reach\")"),
+                    "mask (ours; truer masks; not in the silhouette: see README, \"The reach\")"),
+          paramSpec("veil_share", ParamType::Float, "0.25", 0.25, 0.9,
+                    "the mask drops a veil over skin under this share of hair (ours; the "
+                    "silhouette keeps it down to 0.25: see README, \"Mask and silhouette\")"),
+          paramSpec("veil_face_share", ParamType::Float, "0.15", 0.15, 0.9,
+                    "the same where a face was found (the silhouette: 0.15)"),
       }};
   return s;
 }
@@ -105,7 +116,7 @@ void run(NodeContext& ctx) {
   photo_out.run([&] { writeImage(ctx.output("photo"), photo); });
 
   StrokeLabels labels;
-  cv::Mat mask;
+  cv::Mat mask, silhouette;
   std::vector<std::string> warnings;
   if (ctx.hasInput("mask")) {
     const std::string mpath = ctx.input("mask");
@@ -116,6 +127,7 @@ void run(NodeContext& ctx) {
                   image_path + " is " + sizeText(original.size()));
     if (m.size() != photo.size()) cv::resize(m, m, photo.size(), 0, 0, cv::INTER_NEAREST);
     mask = m >= 128;
+    silhouette = mask;
   } else {
     if (ctx.hasInput("strokes")) {
       const std::string spath = ctx.input("strokes");
@@ -145,6 +157,8 @@ void run(NodeContext& ctx) {
     opt.auto_guess = p.getBool("auto_guess");
     opt.dark_locks = p.getBool("dark_locks");
     opt.reach = p.getBool("reach");
+    opt.veil_share = float(p.getFloat("veil_share"));
+    opt.veil_face_share = float(p.getFloat("veil_face_share"));
     opt.find_face = !ctx.view() || faceMayShow(ctx.view()->azimuth_deg);
     ctx.progress(0.2, "GrabCut");
     // Not waiting for the Lab lattice here: GrabCut does not need it, and it is built on the
@@ -153,6 +167,7 @@ void run(NodeContext& ctx) {
     SegmentResult r = segmentHair(photo, labels, opt, read_guess ? &guess : nullptr);
     warnings = r.warnings;
     mask = r.mask;
+    silhouette = r.silhouette;
   }
   const std::string what = ctx.hasInput("mask") ? who + " (mask " + ctx.input("mask") + ")" : who;
   for (const auto& w : checkMask(mask, what)) warnings.push_back(w);
@@ -160,16 +175,17 @@ void run(NodeContext& ctx) {
 
   warm.wait();
   const cv::Mat adjusted = applyBrightness(photo, parseBrightness(p.getString("brightness")));
-  // Three PNG encodes (zlib) on both cores; the photo's was done beside GrabCut.
+  // Four PNG encodes (zlib) on both cores; the photo's was done beside GrabCut.
   tbb::parallel_invoke(
       [&] { writeImage(ctx.output("mask"), mask); },
-      [&] { writeImage(ctx.output("grey"), segmentedGrey(adjusted, mask)); },
+      [&] { writeImage(ctx.output("silhouette"), silhouette); },
+      [&] { writeImage(ctx.output("grey"), segmentedGrey(adjusted, silhouette)); },
       [&] { writeImage(ctx.output("overlay"), overlayPicture(adjusted, mask, labels)); });
   photo_out.wait();
   ctx.progress(1.0);
 }
 
-const NodeDescriptor kDescriptor{kAbiVersion, "segment", 15, &spec, &run};
+const NodeDescriptor kDescriptor{kAbiVersion, "segment", 16, &spec, &run};
 
 }  // namespace
 

@@ -598,10 +598,11 @@ namespace {
 /// the skin's Gaussian mean (reaching wherever some smooth skin is within a few sigma) and
 /// the backdrop's; under kVeilShare hair (kVeilFaceShare where a face was found), with the
 /// pixel's own colour under half hair too, it is dropped.
-/// `sub` is the mask (modified), `skin_allowed` the face's skin colours (may be empty).
+/// `sub` is the mask (modified), `skin_allowed` the face's skin colours (may be empty); `veil`
+/// (may be null; the size of `sub`) gets the pixels kept whose share is under `veil_share`.
 void dropVeilRegions(const cv::Mat& lin, cv::Mat& sub, const cv::Mat& silhouette,
                      const cv::Mat& textured, const cv::Mat& backdrop, const cv::Mat& skin_allowed,
-                     const cv::Mat& kept, bool face_found) {
+                     const cv::Mat& kept, bool face_found, cv::Mat* veil, float veil_share) {
   cv::Mat skin = silhouette & ~textured & ~sub & ~backdrop;
   if (!skin_allowed.empty()) skin &= skin_allowed;
   const cv::Mat core = detail::maskCore(sub);
@@ -618,6 +619,7 @@ void dropVeilRegions(const cv::Mat& lin, cv::Mat& sub, const cv::Mat& silhouette
       [&] { backdrop_mean = detail::gaussianMean(lin, backdrop, kVeilSkinSigma, have_backdrop); },
       [&] { cv::GaussianBlur(lin, colour, cv::Size(0, 0), kVeilWindow); });
   const float share = face_found ? kVeilFaceShare : kVeilShare;
+  const float cut = veil ? std::max(share, veil_share) : share;
   const cv::Mat before = sub.clone();
   // Each pixel reads the inputs and writes only itself: rows in parallel.
   tbb::parallel_for(0, sub.rows, [&](int y) {
@@ -633,7 +635,7 @@ void dropVeilRegions(const cv::Mat& lin, cv::Mat& sub, const cv::Mat& silhouette
       if (!detail::hairShare(colour.at<cv::Vec3f>(y, x), hair, s, backdrop_mean.at<cv::Vec3f>(y, x),
                              have_backdrop.at<float>(y, x) > kVeilMinBackdrop, a, r2, n2))
         continue;  // hair and skin alike: no telling
-      if (a >= share || r2 >= kStrandResidual * n2) continue;
+      if (a >= cut || r2 >= kStrandResidual * n2) continue;
       // A strand on its own, among sparse ones, is hair by the truth's rule even where its
       // region is mostly skin: the pixel's own colour must say skin too. Not beside the
       // backdrop: the face's rim there is shaded as dark as half hair, pixel by pixel.
@@ -643,7 +645,10 @@ void dropVeilRegions(const cv::Mat& lin, cv::Mat& sub, const cv::Mat& silhouette
                             have_backdrop.at<float>(y, x) > kVeilMinBackdrop, a1, r1, m1) &&
           a1 >= 0.5f)
         continue;
-      sub.at<uint8_t>(y, x) = 0;
+      if (a < share)
+        sub.at<uint8_t>(y, x) = 0;
+      else
+        veil->at<uint8_t>(y, x) = 255;
     }
   });
 }
@@ -651,8 +656,10 @@ void dropVeilRegions(const cv::Mat& lin, cv::Mat& sub, const cv::Mat& silhouette
 }  // namespace
 
 cv::Mat dropSkinMixes(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues& cues,
-                      const cv::Mat& keep, const cv::Rect& face) {
+                      const cv::Mat& keep, const cv::Rect& face, cv::Mat* veil, float veil_share,
+                      float veil_face_share) {
   cv::Mat out = mask >= 128;
+  if (veil) *veil = cv::Mat::zeros(out.size(), CV_8U);
   if (cues.backdrop.empty() || cues.silhouette.empty() || cues.textured.empty()) return out;
   const cv::Rect hair = cv::boundingRect(out);
   if (hair.empty()) return out;
@@ -709,8 +716,10 @@ cv::Mat dropSkinMixes(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues&
     textured &= ~dropped;
     if (!allowed.empty()) allowed |= dropped;
   }
+  cv::Mat veil_roi = veil ? (*veil)(roi) : cv::Mat();  // a view: lands in `veil`
   dropVeilRegions(lin, sub, cues.silhouette(roi), cues.textured(roi), backdrop, face_skin, kept,
-                  !face.empty());
+                  !face.empty(), veil ? &veil_roi : nullptr,
+                  face.empty() ? veil_share : veil_face_share);
   return out;
 }
 
@@ -1446,6 +1455,7 @@ SegmentResult segmentHair(const cv::Mat& bgr, const StrokeLabels& labels,
                            "]: no hair found to start from (no strokes and the automatic guess "
                            "found none); the mask is empty. Draw a blue stroke on the hair.");
     res.mask = cv::Mat::zeros(bgr.size(), CV_8U);
+    res.silhouette = res.mask;
     return res;
   }
   if (bgc == 0) {
@@ -1473,7 +1483,7 @@ SegmentResult segmentHair(const cv::Mat& bgr, const StrokeLabels& labels,
     cv::Mat drop = mask & ~support & (trimap != cv::GC_FGD);
     mask &= ~drop;
   }
-  cv::Mat off_colour, reached;
+  cv::Mat off_colour, reached, veil;
   if (colour_check) {
     // The texture cue takes skin for hair where it is speckled or under frizz (a curly
     // profile's face), and GrabCut keeps it when it started as hair: what is far from the
@@ -1497,23 +1507,29 @@ SegmentResult segmentHair(const cv::Mat& bgr, const StrokeLabels& labels,
     if (!off_colour.empty())
       cues.not_hair = cues.not_hair.empty() ? off_colour : (cues.not_hair | off_colour);
     mask = addStrandsOverBackdrop(bgr, mask, cues, options.reach, &reached);
+    // The reach's tips are the mask's, not the silhouette's: the steps below see the mask
+    // without them, and they join the mask at the end.
+    if (!reached.empty()) mask &= ~reached;
     // A veil of strands over the neck or cheek (profiles, back views), the fringe over the
     // forehead and frizz over a turned face's far cheek (front views), less than half hair,
     // and the skin's outline against the backdrop were taken for hair: what unmixes as mostly
     // skin (and backdrop) is dropped. Where a face was found, only smooth pixels of the face's
     // skin colours count as skin: the lit hair's smooth patches inside a lock beside the face
     // served as "skin" too (harolongo 000 0.79 -> 0.75).
-    mask = dropSkinMixes(bgr, mask, cues, trimap == cv::GC_FGD, res.face);
+    mask = dropSkinMixes(bgr, mask, cues, trimap == cv::GC_FGD, res.face, &veil, options.veil_share,
+                         options.veil_face_share);
     // A dark, smooth lock (the far side's, in a face's shadow) started as probably not hair
     // and GrabCut's background model learnt its colour: what touches the mask with the
     // saturation of the hair's shadows is added back.
     if (options.dark_locks) mask = addDarkLocks(bgr, mask, cues);
   }
-  if (!reached.empty()) reached &= mask;  // what the veil's rule dropped stays dropped
   // Specks far from the hair are GrabCut noise, and outlines of dark shapes apart from it
   // (straps, shadowed hollows) are not hair; hair's own holes stay.
   mask = dropIslands(mask, trimap == cv::GC_FGD, 0.02);
-  // The reach's tips are specks to that pass; linked to the hair that stays, they stay.
+  res.silhouette = mask.clone();  // the mask is changed in place below
+  // The mask: the silhouette without the veil under `veil_share` hair, with the reach's tips
+  // (specks to dropIslands) linked to the hair that stays.
+  if (!veil.empty()) mask = mask & ~veil;
   if (!reached.empty()) mask |= linkedTo(reached, mask, kStrandBridge);
   res.mask = mask;
   return res;

@@ -74,10 +74,19 @@ struct SegmentOptions {
   /// (on: truer masks, but the strands lose F1 @5 mm 0.002 on average over hull grids, see
   /// README "The reach").
   bool reach = false;
+  /// The mask's veil rule (dropSkinMixes' `veil`): a region under this share of hair (this
+  /// with a face found) is dropped from the mask. The silhouette keeps it down to a quarter
+  /// (0.15 with a face): the veil's strands are real and the hull would carve them.
+  float veil_share = 0.25f;
+  float veil_face_share = 0.15f;
 };
 
 struct SegmentResult {
-  cv::Mat mask;    ///< CV_8U, 255 = hair
+  cv::Mat mask;  ///< CV_8U, 255 = hair: the truest estimate (at least half of a pixel hair)
+  /// CV_8U, 255 = hair: the mask the 3D stages take (hull, orientations, trace): without the
+  /// reach's sparse tips and the veil between a quarter and `veil_share` hair (see README,
+  /// "Mask and silhouette"). The same as `mask` with the node's defaults.
+  cv::Mat silhouette;
   cv::Mat trimap;  ///< GrabCut labels used to start (GC_BGD ... GC_PR_FGD)
   bool face_found = false;
   cv::Rect face;  ///< face rectangle of the automatic guess (if found)
@@ -163,9 +172,13 @@ cv::Mat linkedTo(const cv::Mat& pixels, const cv::Mat& seeds, int bridge);
 /// averaged at sigma 3 px is unmixed the same way, with the skin's Gaussian mean (sigma 15 px,
 /// wherever it holds 2 % of skin); a pixel under a quarter hair (0.15 with a face) whose own
 /// colour is under half hair too (unless the backdrop is near) is dropped, where the skin is
-/// lighter than the hair.
+/// lighter than the hair. `veil` (may be null) receives the pixels kept whose region is under
+/// `veil_share` hair (`veil_face_share` with a face) by the same test: what a truer mask drops
+/// beyond the returned one.
 cv::Mat dropSkinMixes(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues& cues,
-                      const cv::Mat& keep, const cv::Rect& face = cv::Rect());
+                      const cv::Mat& keep, const cv::Rect& face = cv::Rect(),
+                      cv::Mat* veil = nullptr, float veil_share = 0.0f,
+                      float veil_face_share = 0.0f);
 
 /// Adds dark locks GrabCut lost beside the mask: connected regions off the backdrop, not
 /// under a not-hair stroke, of the hair's chromaticity (k-means of the mask core's Lab a, b,

@@ -145,6 +145,32 @@ TEST_F(SegmentPlugin, GoodStrokesGiveAMask) {
   EXPECT_EQ(m.size(), cv::Size(180, 240));
   EXPECT_EQ(m.at<uint8_t>(70, 90), 255);
   EXPECT_EQ(m.at<uint8_t>(20, 10), 0);
+  // The node's defaults (no reach, the silhouette's veil rule): the silhouette is the mask,
+  // and the grey photo is black off it.
+  const cv::Mat sil = readMask((dir / "silhouette.png").string());
+  EXPECT_EQ(cv::countNonZero(sil != m), 0);
+  const cv::Mat grey = readImage((dir / "grey.png").string());
+  ASSERT_EQ(grey.size(), m.size());
+  cv::Mat g1;
+  if (grey.channels() == 1)
+    g1 = grey;
+  else
+    cv::cvtColor(grey, g1, cv::COLOR_BGR2GRAY);
+  EXPECT_EQ(cv::countNonZero(g1 & ~sil), 0);
+}
+
+// A ready mask is the silhouette too: nothing of GrabCut's steps runs.
+TEST_F(SegmentPlugin, ReadyMaskIsItsOwnSilhouette) {
+  const std::string mask = (dir / "045.mask.png").string();
+  cv::Mat m = cv::Mat::zeros(240, 180, CV_8U);
+  cv::ellipse(m, cv::Point(90, 80), cv::Size(50, 40), 0, 0, 360, cv::Scalar(255), cv::FILLED);
+  writeImage(mask, m);
+  TestNodeContext ctx = context({{"mask", mask}});
+  ctx.setParam("reach", "true");
+  ctx.setParam("veil_share", "0.5");
+  EXPECT_EQ(run(ctx), "");
+  EXPECT_EQ(cv::countNonZero(readMask((dir / "mask.png").string()) != m), 0);
+  EXPECT_EQ(cv::countNonZero(readMask((dir / "silhouette.png").string()) != m), 0);
 }
 
 // The guess node's files given to segment: the same mask as segment's own guess; a guess

@@ -679,6 +679,57 @@ TEST(Segment, SkinRegionsBesideLittleSmoothSkinAreDropped) {
   EXPECT_EQ(cv::countNonZero(kept & ear), cv::countNonZero(ear));
 }
 
+// A veil between a quarter and a half hair beside little smooth skin (strands 35 % over
+// the skin, a region of them): the silhouette keeps it (its strands are real, and the hull
+// would carve them), the truer mask drops it (the truth's half-coverage rule): it comes back
+// as `veil`, and asking for it leaves the silhouette as it was.
+TEST(Segment, AVeilUnderHalfHairIsTheMasksNotTheSilhouettes) {
+  const int W = 320, H = 220;
+  const cv::Vec3b bg = kMixBackdrop, hair = kMixHair, skin = kMixSkin;
+  cv::Mat img(H, W, CV_8UC3, cv::Scalar(bg[0], bg[1], bg[2]));
+  cv::Mat mask = cv::Mat::zeros(H, W, CV_8U), strip = mask.clone(), thin = mask.clone();
+  strip(cv::Rect(150, 0, 6, H)).setTo(255);
+  thin(cv::Rect(156, 60, 30, 100)).setTo(255);
+  mask.colRange(20, W).setTo(255);
+  mask &= ~strip;
+  const cv::Mat dense = mask & ~thin;
+  cv::RNG rng(23);
+  auto noisy = [&](const cv::Vec3b& c) {
+    const int d = rng.uniform(-6, 7);
+    return cv::Vec3b(cv::saturate_cast<uint8_t>(c[0] + d), cv::saturate_cast<uint8_t>(c[1] + d),
+                     cv::saturate_cast<uint8_t>(c[2] + d));
+  };
+  for (int y = 0; y < H; ++y)
+    for (int x = 20; x < W; ++x) {
+      cv::Vec3b& p = img.at<cv::Vec3b>(y, x);
+      if (strip.at<uint8_t>(y, x))
+        p = skin;
+      else if (thin.at<uint8_t>(y, x))
+        p = noisy(mix(hair, skin, 0.35));
+      else
+        p = noisy(hair);
+    }
+  StrandCues cues;
+  cues.backdrop = cv::Mat::zeros(H, W, CV_8U);
+  cues.backdrop.colRange(0, 20).setTo(255);
+  cues.silhouette = ~cues.backdrop;
+  cues.textured = mask.clone();
+  const cv::Mat plain = dropSkinMixes(img, mask, cues, cv::Mat());
+  cv::Mat veil;
+  const cv::Mat out = dropSkinMixes(img, mask, cues, cv::Mat(), cv::Rect(), &veil, 0.5f, 0.3f);
+  EXPECT_EQ(cv::countNonZero(out != plain), 0);  // the silhouette is the same
+  EXPECT_GT(cv::countNonZero(out & thin), 0.9 * cv::countNonZero(thin));
+  EXPECT_EQ(cv::countNonZero(veil & ~out), 0);  // what the mask drops beyond it
+  EXPECT_GT(cv::countNonZero(veil & thin), 0.8 * cv::countNonZero(thin));
+  EXPECT_LT(cv::countNonZero(veil & dense), 0.01 * cv::countNonZero(dense));
+  // Under a quarter, the silhouette drops the same region itself.
+  cv::Mat sparse = img.clone();
+  for (int y = 60; y < 160; ++y)
+    for (int x = 156; x < 186; ++x) sparse.at<cv::Vec3b>(y, x) = noisy(mix(hair, skin, 0.1));
+  EXPECT_LT(cv::countNonZero(dropSkinMixes(sparse, mask, cues, cv::Mat()) & thin),
+            0.2 * cv::countNonZero(thin));
+}
+
 // The face's rim against the backdrop, shaded at the silhouette's edge: one by one its pixels
 // are as dark as half hair, but beside the backdrop the pixel's own colour is no test (the
 // mix there holds the backdrop), and its region unmixes as skin and backdrop: dropped
@@ -824,11 +875,17 @@ TEST(Segment, SyntheticCaptureAgainstTruth) {
     SegmentOptions opt;
     opt.view = view;
     if (std::getenv("HAIRGRAPH_SEGMENT_SHIPPED")) {
-      // As the shipped graphs run it: dark locks on, the face searched near the front only.
+      // As the shipped graphs run it: dark locks on, the face searched near the front only,
+      // the reach and the veil's half rule in the mask.
       opt.dark_locks = true;
       opt.find_face = faceMayShow(std::stod(view));
+      opt.reach = true;
+      opt.veil_share = 0.5f;
+      opt.veil_face_share = 0.3f;
     }
     if (std::getenv("HAIRGRAPH_SEGMENT_REACH")) opt.reach = true;  // the reach (off by default)
+    if (const char* v = std::getenv("HAIRGRAPH_SEGMENT_VEIL"))     // "share,face share"
+      std::sscanf(v, "%f,%f", &opt.veil_share, &opt.veil_face_share);
     SegmentResult a = segmentHair(photo, StrokeLabels{}, opt);
     const double iou_a = maskIoU(a.mask, truth);
     double iou_s = iou_a;
@@ -847,7 +904,8 @@ TEST(Segment, SyntheticCaptureAgainstTruth) {
       return std::string(buf);
     };
     std::cout << view << ": IoU no strokes " << iou_a << errors(a.mask) << " (face "
-              << (a.face_found ? "yes" : "no") << "), strokes " << iou_s << errors(stroked) << "\n";
+              << (a.face_found ? "yes" : "no") << "), strokes " << iou_s << errors(stroked)
+              << ", silhouette no strokes " << maskIoU(a.silhouette, truth) << "\n";
     per_view[view] = {iou_a, iou_s};
     worst_auto = std::min(worst_auto, iou_a);
     worst_strokes = std::min(worst_strokes, iou_s);
@@ -883,6 +941,38 @@ TEST(Segment, SyntheticCaptureAgainstTruth) {
 // The guess node's file form keeps every bit of the automatic guess, and segmentHair given
 // the guess read back gives the mask it makes from scratch: a front view (face found) and a
 // back view (none), with the sample's strokes.
+// The mask and the silhouette on the bundled sample: with the reach and the veil's half rule
+// the silhouette is the node's default mask bit for bit (what the 3D stages were tuned on),
+// and the mask, which takes the tips and drops the veil, is nearer the truth.
+TEST(Segment, SilhouetteIsTheDefaultMaskAndTheMaskIsTruer) {
+  namespace fs = std::filesystem;
+  const std::string dir = syntheticCaptureDir();
+  if (!fs::exists(dir + "/truth")) GTEST_SKIP() << "no synthetic capture with truth at " << dir;
+  double sum_mask = 0, sum_silhouette = 0;
+  int changed = 0;
+  for (const TruthView& tv : truthViews(dir)) {
+    if (tv.view != "000" && tv.view != "090" && tv.view != "180") continue;
+    SegmentOptions base;
+    base.view = tv.view;
+    base.dark_locks = true;
+    SegmentOptions truer = base;
+    truer.reach = true;
+    truer.veil_share = 0.5f;
+    truer.veil_face_share = 0.3f;
+    const SegmentResult a = segmentHair(tv.photo, StrokeLabels{}, base);
+    const SegmentResult b = segmentHair(tv.photo, StrokeLabels{}, truer);
+    EXPECT_EQ(cv::countNonZero(a.mask != a.silhouette), 0) << tv.view;
+    EXPECT_EQ(cv::countNonZero(b.silhouette != a.mask), 0) << tv.view;
+    changed += cv::countNonZero(b.mask != b.silhouette);
+    const double im = maskIoU(b.mask, tv.truth), is = maskIoU(b.silhouette, tv.truth);
+    EXPECT_GE(im, is - 0.002) << tv.view;
+    sum_mask += im;
+    sum_silhouette += is;
+  }
+  EXPECT_GT(changed, 0);
+  EXPECT_GT(sum_mask, sum_silhouette);
+}
+
 TEST(Segment, GuessReadBackGivesTheSameMask) {
   namespace fs = std::filesystem;
   const std::string dir = std::string(HAIRGRAPH_SOURCE_DIR) + "/samples/bob";
