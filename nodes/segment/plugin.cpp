@@ -176,11 +176,13 @@ void run(NodeContext& ctx) {
   warm.wait();
   const cv::Mat adjusted = applyBrightness(photo, parseBrightness(p.getString("brightness")));
   // Four PNG encodes (zlib) on both cores; the photo's was done beside GrabCut.
-  tbb::parallel_invoke(
-      [&] { writeImage(ctx.output("mask"), mask); },
-      [&] { writeImage(ctx.output("silhouette"), silhouette); },
-      [&] { writeImage(ctx.output("grey"), segmentedGrey(adjusted, silhouette)); },
-      [&] { writeImage(ctx.output("overlay"), overlayPicture(adjusted, mask, labels)); });
+  tbb::parallel_invoke([&] { writeImage(ctx.output("mask"), mask); },
+                       [&] { writeImage(ctx.output("silhouette"), silhouette); },
+                       [&] { writeImage(ctx.output("grey"), segmentedGrey(adjusted, silhouette)); },
+                       [&] {
+                         writeImage(ctx.output("overlay"),
+                                    overlayPicture(adjusted, mask, labels, silhouette));
+                       });
   photo_out.wait();
   ctx.progress(1.0);
 }

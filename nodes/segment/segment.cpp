@@ -1558,17 +1558,28 @@ cv::Mat segmentedGrey(const cv::Mat& bgr, const cv::Mat& mask) {
   return grey;
 }
 
-cv::Mat overlayPicture(const cv::Mat& bgr, const cv::Mat& mask, const StrokeLabels& labels) {
+cv::Mat overlayPicture(const cv::Mat& bgr, const cv::Mat& mask, const StrokeLabels& labels,
+                       const cv::Mat& silhouette) {
   cv::Mat out = bgr.clone();
   const cv::Mat hair = mask >= 128;
+  const bool two = !silhouette.empty() && silhouette.size() == mask.size();
+  const cv::Mat sil = two ? cv::Mat(silhouette >= 128) : hair;
+  auto tint = [](cv::Vec3b& p, const cv::Vec3b& c) {
+    p = cv::Vec3b(uint8_t(0.7 * p[0] + 0.3 * c[0]), uint8_t(0.7 * p[1] + 0.3 * c[1]),
+                  uint8_t(0.7 * p[2] + 0.3 * c[2]));
+  };
   for (int y = 0; y < out.rows; ++y)
     for (int x = 0; x < out.cols; ++x) {
       cv::Vec3b& p = out.at<cv::Vec3b>(y, x);
-      if (hair.at<uint8_t>(y, x)) {
-        p = cv::Vec3b(uint8_t(0.7 * p[0]), uint8_t(0.7 * p[1] + 0.3 * 255), uint8_t(0.7 * p[2]));
-      } else {
+      const bool h = hair.at<uint8_t>(y, x), s = sil.at<uint8_t>(y, x);
+      if (h && s)
+        tint(p, overlay_colour::kHair);
+      else if (h)
+        tint(p, overlay_colour::kMaskOnly);
+      else if (s)
+        tint(p, overlay_colour::kSilhouetteOnly);
+      else
         p = cv::Vec3b(p[0] / 3, p[1] / 3, p[2] / 3);
-      }
     }
   std::vector<std::vector<cv::Point>> contours;
   cv::findContours(hair.clone(), contours, cv::RETR_LIST, cv::CHAIN_APPROX_NONE);

@@ -230,8 +230,17 @@ std::vector<std::string> checkMask(const cv::Mat& mask, const std::string& what)
 
 /// Grey photo with 0 outside the mask (orient2d's input).
 cv::Mat segmentedGrey(const cv::Mat& bgr, const cv::Mat& mask);
-/// Picture for people: hair tinted, background dimmed, outline and strokes drawn.
-cv::Mat overlayPicture(const cv::Mat& bgr, const cv::Mat& mask, const StrokeLabels& labels);
+/// The overlay's tints (BGR): the hair of both masks, the mask's own pixels (the reach's tips),
+/// the silhouette's own (the veil the 3D stages keep and the mask leaves out).
+namespace overlay_colour {
+const cv::Vec3b kHair(0, 255, 0);              ///< green: hair in both
+const cv::Vec3b kMaskOnly(0, 140, 255);        ///< orange: the mask's only (the reach's tips)
+const cv::Vec3b kSilhouetteOnly(255, 0, 255);  ///< magenta: the silhouette's only (the veil)
+}  // namespace overlay_colour
+/// Picture for people: hair tinted, background dimmed, outline (of the mask) and strokes
+/// drawn; with `silhouette` (may be empty), where it and the mask differ in their own tints.
+cv::Mat overlayPicture(const cv::Mat& bgr, const cv::Mat& mask, const StrokeLabels& labels,
+                       const cv::Mat& silhouette = cv::Mat());
 
 /// Intersection over union of two masks (>= 128 counts), 1 if both are empty.
 double maskIoU(const cv::Mat& a, const cv::Mat& b);

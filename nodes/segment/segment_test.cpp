@@ -805,6 +805,29 @@ TEST(Segment, SkinUnderAVeilInAFrontViewIsTheFacesSkin) {
   EXPECT_LT(cv::countNonZero(out & veil), 0.05 * cv::countNonZero(veil));
 }
 
+// The overlay tints the mask's own pixels and the silhouette's own apart from the hair of
+// both, and dims the rest.
+TEST(Segment, OverlayShowsWhereMaskAndSilhouetteDiffer) {
+  const cv::Mat photo(40, 40, CV_8UC3, cv::Scalar(100, 100, 100));
+  cv::Mat mask = cv::Mat::zeros(40, 40, CV_8U), sil = mask.clone();
+  mask(cv::Rect(5, 5, 20, 30)).setTo(255);  // both: x 5-14; the mask's own: x 15-24
+  sil(cv::Rect(5, 5, 10, 30)).setTo(255);
+  sil(cv::Rect(28, 5, 8, 30)).setTo(255);  // the silhouette's own
+  const cv::Mat out = overlayPicture(photo, mask, {}, sil);
+  // 70 % of the photo's 100 and 30 % of the tint, to a grey level (rounding).
+  auto tinted = [](const cv::Vec3b& p, const cv::Vec3b& c) {
+    for (int k = 0; k < 3; ++k)
+      if (std::abs(p[k] - (70 + 0.3 * c[k])) > 1) return false;
+    return true;
+  };
+  EXPECT_TRUE(tinted(out.at<cv::Vec3b>(20, 10), overlay_colour::kHair));
+  EXPECT_TRUE(tinted(out.at<cv::Vec3b>(20, 20), overlay_colour::kMaskOnly));
+  EXPECT_TRUE(tinted(out.at<cv::Vec3b>(20, 32), overlay_colour::kSilhouetteOnly));
+  EXPECT_EQ(out.at<cv::Vec3b>(20, 38), cv::Vec3b(33, 33, 33));
+  // Without a silhouette, the mask's pixels are all hair.
+  EXPECT_TRUE(tinted(overlayPicture(photo, mask, {}).at<cv::Vec3b>(20, 20), overlay_colour::kHair));
+}
+
 TEST(Segment, BrightnessPresets) {
   cv::Mat img(10, 10, CV_8UC3, cv::Scalar(60, 60, 60));
   EXPECT_GT(applyBrightness(img, Brightness::Brighten).at<cv::Vec3b>(0, 0)[0], 60);
