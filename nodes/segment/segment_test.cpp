@@ -285,6 +285,25 @@ void paintDenseHair(cv::Mat& img, cv::Mat& mask, const cv::Rect& r, const cv::Ve
     }
 }
 
+/// A pixel's colour with the same noise on its three channels, uniform in [-amplitude,
+/// amplitude] from `rng`.
+cv::Vec3b noisy(cv::RNG& rng, const cv::Vec3b& c, int amplitude) {
+  const int d = rng.uniform(-amplitude, amplitude + 1);
+  return cv::Vec3b(cv::saturate_cast<uint8_t>(c[0] + d), cv::saturate_cast<uint8_t>(c[1] + d),
+                   cv::saturate_cast<uint8_t>(c[2] + d));
+}
+
+/// The unmixing tests' cues: the backdrop is the image's 20 leftmost columns, the figure the
+/// rest, and the mask's pixels are textured.
+StrandCues leftBackdropCues(const cv::Mat& mask) {
+  StrandCues cues;
+  cues.backdrop = cv::Mat::zeros(mask.size(), CV_8U);
+  cues.backdrop.colRange(0, 20).setTo(255);
+  cues.silhouette = ~cues.backdrop;
+  cues.textured = mask.clone();
+  return cues;
+}
+
 }  // namespace
 
 // Sparse strands over the plain background: a pixel at least half covered by hair (the
@@ -574,11 +593,7 @@ TEST(Segment, SkinUnderAVeilOfStrandsIsDropped) {
     }
   }
   const cv::Mat mask = dense | veil | covered | between;
-  StrandCues cues;
-  cues.backdrop = cv::Mat::zeros(H, W, CV_8U);
-  cues.backdrop.colRange(0, 20).setTo(255);
-  cues.silhouette = ~cues.backdrop;
-  cues.textured = mask.clone();  // the strands' texture: the whole veil started as hair
+  StrandCues cues = leftBackdropCues(mask);  // the strands' texture: the whole veil started as hair
   const cv::Mat out = dropSkinMixes(img, mask, cues, cv::Mat());
   EXPECT_EQ(cv::countNonZero(out & ~mask), 0);  // only removes
   EXPECT_EQ(cv::countNonZero(out & dense), cv::countNonZero(dense));
@@ -613,11 +628,7 @@ TEST(Segment, AWideVeilOverTheSkinIsDroppedInPasses) {
     }
   }
   const cv::Mat mask = dense | covered | veil;
-  StrandCues cues;
-  cues.backdrop = cv::Mat::zeros(H, W, CV_8U);
-  cues.backdrop.colRange(0, 20).setTo(255);
-  cues.silhouette = ~cues.backdrop;
-  cues.textured = mask.clone();
+  StrandCues cues = leftBackdropCues(mask);
   const cv::Mat out = dropSkinMixes(img, mask, cues, cv::Mat());
   EXPECT_EQ(cv::countNonZero(out & ~mask), 0);  // only removes
   EXPECT_EQ(cv::countNonZero(out & dense), cv::countNonZero(dense));
@@ -645,11 +656,7 @@ TEST(Segment, SkinRegionsBesideLittleSmoothSkinAreDropped) {
   mask &= ~(strip | patch);
   const cv::Mat dense = mask & ~(ear | lock);
   cv::RNG rng(17);
-  auto noisy = [&](const cv::Vec3b& c) {
-    const int d = rng.uniform(-8, 9);
-    return cv::Vec3b(cv::saturate_cast<uint8_t>(c[0] + d), cv::saturate_cast<uint8_t>(c[1] + d),
-                     cv::saturate_cast<uint8_t>(c[2] + d));
-  };
+  auto noisy = [&](const cv::Vec3b& c) { return ::noisy(rng, c, 8); };
   for (int y = 0; y < H; ++y)
     for (int x = 20; x < W; ++x) {
       cv::Vec3b& p = img.at<cv::Vec3b>(y, x);
@@ -664,11 +671,7 @@ TEST(Segment, SkinRegionsBesideLittleSmoothSkinAreDropped) {
       else
         p = noisy(hair);
     }
-  StrandCues cues;
-  cues.backdrop = cv::Mat::zeros(H, W, CV_8U);
-  cues.backdrop.colRange(0, 20).setTo(255);
-  cues.silhouette = ~cues.backdrop;
-  cues.textured = mask.clone();
+  StrandCues cues = leftBackdropCues(mask);
   const cv::Mat out = dropSkinMixes(img, mask, cues, cv::Mat());
   EXPECT_EQ(cv::countNonZero(out & ~mask), 0);  // only removes
   EXPECT_LT(cv::countNonZero(out & ear), 0.2 * cv::countNonZero(ear));
@@ -694,11 +697,7 @@ TEST(Segment, AVeilUnderHalfHairIsTheMasksNotTheSilhouettes) {
   mask &= ~strip;
   const cv::Mat dense = mask & ~thin;
   cv::RNG rng(23);
-  auto noisy = [&](const cv::Vec3b& c) {
-    const int d = rng.uniform(-6, 7);
-    return cv::Vec3b(cv::saturate_cast<uint8_t>(c[0] + d), cv::saturate_cast<uint8_t>(c[1] + d),
-                     cv::saturate_cast<uint8_t>(c[2] + d));
-  };
+  auto noisy = [&](const cv::Vec3b& c) { return ::noisy(rng, c, 6); };
   for (int y = 0; y < H; ++y)
     for (int x = 20; x < W; ++x) {
       cv::Vec3b& p = img.at<cv::Vec3b>(y, x);
@@ -709,11 +708,7 @@ TEST(Segment, AVeilUnderHalfHairIsTheMasksNotTheSilhouettes) {
       else
         p = noisy(hair);
     }
-  StrandCues cues;
-  cues.backdrop = cv::Mat::zeros(H, W, CV_8U);
-  cues.backdrop.colRange(0, 20).setTo(255);
-  cues.silhouette = ~cues.backdrop;
-  cues.textured = mask.clone();
+  StrandCues cues = leftBackdropCues(mask);
   const cv::Mat plain = dropSkinMixes(img, mask, cues, cv::Mat());
   cv::Mat veil;
   const cv::Mat out = dropSkinMixes(img, mask, cues, cv::Mat(), cv::Rect(), &veil, 0.5f, 0.3f);
@@ -753,11 +748,7 @@ TEST(Segment, ShadedRimAgainstTheBackdropIsDropped) {
                                           cv::saturate_cast<uint8_t>(hair[2] + d));
     }
   const cv::Mat mask = rim | dense;
-  StrandCues cues;
-  cues.backdrop = cv::Mat::zeros(H, W, CV_8U);
-  cues.backdrop.colRange(0, 20).setTo(255);
-  cues.silhouette = ~cues.backdrop;
-  cues.textured = mask.clone();  // the edge gives the rim texture
+  StrandCues cues = leftBackdropCues(mask);  // the edge gives the rim texture
   const cv::Mat out = dropSkinMixes(img, mask, cues, cv::Mat());
   EXPECT_LT(cv::countNonZero(out & rim), 0.2 * cv::countNonZero(rim));
   EXPECT_GT(cv::countNonZero(out & dense), 0.97 * cv::countNonZero(dense));
@@ -789,12 +780,8 @@ TEST(Segment, SkinUnderAVeilInAFrontViewIsTheFacesSkin) {
       veil.at<uint8_t>(y, x) = 255;
     }
   const cv::Mat mask = lock | veil;
-  const cv::Rect face(180, 100, 70, 80);  // the face's skin: cheeks, nose and mouth below
-  StrandCues cues;
-  cues.backdrop = cv::Mat::zeros(H, W, CV_8U);
-  cues.backdrop.colRange(0, 20).setTo(255);
-  cues.silhouette = ~cues.backdrop;
-  cues.textured = mask.clone();  // the patch is smooth, like the skin
+  const cv::Rect face(180, 100, 70, 80);     // the face's skin: cheeks, nose and mouth below
+  StrandCues cues = leftBackdropCues(mask);  // the patch is smooth, like the skin
   // Without the face, the patch serves as skin and the lock's edge beside it is dropped.
   const cv::Mat blind = dropSkinMixes(img, mask, cues, cv::Mat());
   EXPECT_LT(cv::countNonZero(blind & edge), 0.5 * cv::countNonZero(edge));
