@@ -51,6 +51,9 @@ const NodeSpec& spec() {
           paramSpec(
               "max_rotation_deg", ParamType::Float, "50", 0, 180,
               "error if the head is turned more than this from upright facing the front view"),
+          paramSpec("max_view_scale", ParamType::Float, "1.3", 0, 100,
+                    "a view whose face comes out this many times larger or smaller than the "
+                    "views' median is a wrong detection and left out (0 = never)"),
           paramSpec("image_size", ParamType::FloatList, "[540, 720]", 1, 100000,
                     "width, height of the photos when the images port is not connected"),
       }};
@@ -109,9 +112,14 @@ void run(NodeContext& ctx) {
     opt.robust = p.getBool("robust");
     opt.max_residual = p.getFloat("max_residual");
     opt.max_rotation_deg = p.getFloat("max_rotation_deg");
+    opt.max_view_scale = p.getFloat("max_view_scale");
     ctx.progress(0.3, "fitting");
     const PoseEstimate e = estimatePose(views, tmpl, opt);
     pose = e.pose;
+    for (const auto& v : e.dropped)
+      ctx.warn("pose: the landmarks of view " + v +
+               " are left out: their face is another size than the other views' (a wrong "
+               "detection?); check its landmark picture or give them by hand");
     for (const auto& c : e.triangulation.cameras) refined[c.view] = c;
     if (e.relative_residual > 0.5 * opt.max_residual)
       ctx.warn("pose: large landmark residual (" + std::to_string(100 * e.relative_residual) +
@@ -141,7 +149,7 @@ void run(NodeContext& ctx) {
   ctx.progress(1.0);
 }
 
-const NodeDescriptor kDescriptor{kAbiVersion, "pose", 2, &spec, &run};
+const NodeDescriptor kDescriptor{kAbiVersion, "pose", 3, &spec, &run};
 
 }  // namespace
 

@@ -204,6 +204,33 @@ PoseEstimate estimatePose(const std::vector<ViewLandmarks>& views,
                           const PoseOptions& options) {
   PoseEstimate e;
   e.triangulation = triangulateLandmarks(views, options);
+  // Every view sees the head from about the same distance, so one whose face comes out at a
+  // very different scale shows something else (sintel's 315: a false face on the chin, half
+  // the size); the Huber weights cannot catch a whole view. Left out while two views remain.
+  // The rest are then matched without the jaw: dlib's jaw follows each view's visible
+  // contour, a bias that cancels between mirrored side views (045/315) but not without one.
+  std::vector<ViewLandmarks> kept = views;
+  PoseOptions fewer = options;
+  fewer.use_jaw = false;
+  while (options.max_view_scale > 1 && kept.size() > 2) {
+    std::vector<double> ls;
+    for (const auto& c : e.triangulation.cameras) ls.push_back(std::log(c.scale));
+    const double m = median(ls);
+    size_t worst = 0;
+    for (size_t v = 1; v < ls.size(); ++v)
+      if (std::abs(ls[v] - m) > std::abs(ls[worst] - m)) worst = v;
+    if (std::abs(ls[worst] - m) <= std::log(options.max_view_scale)) break;
+    std::vector<ViewLandmarks> rest = kept;
+    rest.erase(rest.begin() + long(worst));
+    try {
+      LandmarkTriangulation t = triangulateLandmarks(rest, fewer);
+      e.dropped.push_back(kept[worst].view);
+      kept = rest;
+      e.triangulation = t;
+    } catch (const Error&) {
+      break;  // the rest look along one direction: keep every view, the checks below judge
+    }
+  }
   if (template_landmarks.size() != e.triangulation.points.size())
     throw Error("pose: " + std::to_string(template_landmarks.size()) + " template landmarks but " +
                 std::to_string(e.triangulation.points.size()) + " image landmarks");
@@ -248,9 +275,9 @@ PoseEstimate estimatePose(const std::vector<ViewLandmarks>& views,
   };
   if (!std::isfinite(e.pose.scale) || e.pose.scale <= 0)
     throw Error("pose: the landmark fit failed (scale " + num(e.pose.scale) + ") for views " +
-                viewList(views));
+                viewList(kept));
   if (e.relative_residual > options.max_residual || reproj > options.max_residual)
-    throw Error("pose: the landmarks of views " + viewList(views) +
+    throw Error("pose: the landmarks of views " + viewList(kept) +
                 " do not fit the template head (3D residual " + num(100 * e.relative_residual) +
                 " % of the face size, reprojection " + num(100 * reproj) + " %, limit " +
                 num(100 * options.max_residual) +
@@ -259,7 +286,7 @@ PoseEstimate estimatePose(const std::vector<ViewLandmarks>& views,
     throw Error("pose: the fitted head is turned " + num(e.turn_deg) +
                 " degrees from upright facing the front view (limit " +
                 num(options.max_rotation_deg) + "); check the views' azimuths and landmarks (" +
-                viewList(views) + ") or give a pose.yaml");
+                viewList(kept) + ") or give a pose.yaml");
   return e;
 }
 

@@ -29,6 +29,9 @@ struct PoseOptions {
   bool robust = true;   ///< Huber-reweighted least squares against bad points
   double max_residual = 0.15;    ///< error above this RMS residual, as a fraction of the face size
   double max_rotation_deg = 50;  ///< error if the head is turned more than this from upright-front
+  /// A view whose refined scale is off the views' median by more than this factor holds a
+  /// wrong face (e.g. a false detection half the face's size) and is left out; 0 = never.
+  double max_view_scale = 1.3;
   int max_iterations = 2000;
 };
 
@@ -53,10 +56,11 @@ Pose fitSimilarity(const std::vector<Eigen::Vector3d>& x, const std::vector<Eige
                    const std::vector<bool>& used);
 
 struct PoseEstimate {
-  Pose pose;  ///< template -> world; residual = RMS 3D landmark misfit
-  LandmarkTriangulation triangulation;
-  double relative_residual = 0.0;  ///< residual / face size (RMS landmark radius, world)
-  double turn_deg = 0.0;           ///< rotation angle of R
+  Pose pose;                            ///< template -> world; residual = RMS 3D landmark misfit
+  LandmarkTriangulation triangulation;  ///< of the views kept
+  std::vector<std::string> dropped;     ///< views left out (PoseOptions::max_view_scale)
+  double relative_residual = 0.0;       ///< residual / face size (RMS landmark radius, world)
+  double turn_deg = 0.0;                ///< rotation angle of R
 };
 
 /// The whole estimate; throws Error (naming the views) for a bad fit instead of returning a

@@ -155,8 +155,10 @@ TEST(Pose, BadInputIsAnError) {
   std::uniform_real_distribution<double> u(100, 500);
   auto bad = views;
   for (auto& p : bad[2].points) p = Eigen::Vector2d(u(rng), u(rng));
+  PoseOptions keep_all;  // (by default such a view may be left out: FalseFaceInOneView)
+  keep_all.max_view_scale = 0;
   try {
-    estimatePose(bad, templateLandmarks(), PoseOptions{});
+    estimatePose(bad, templateLandmarks(), keep_all);
     FAIL() << "garbage landmarks gave a pose";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("315"), std::string::npos) << e.what();
@@ -194,4 +196,44 @@ TEST(Pose, IndicesAndMeshTransform) {
   EXPECT_NEAR(n[0], en.x(), 1e-9);
   EXPECT_NEAR(n[1], en.y(), 1e-9);
   EXPECT_THROW(landmarkVertices(m, {0, 5}, "tiny"), Error);
+}
+
+// A false face in one view (sintel's 315: dlib found a box half the face's size on the chin)
+// fits the others only through its own scale, which the Huber weights cannot catch: the view
+// is left out, and the two others are matched without the jaw, whose contour points carry a
+// per-view bias (here 12 px outwards in 045, as dlib's on side views) that only a mirrored
+// pair of side views cancels.
+TEST(Pose, FalseFaceInOneViewIsLeftOut) {
+  const Pose truth = truePose();
+  auto views = project(truth, {camera("000", 0), camera("045", 45), camera("315", 315)}, 0.5);
+  for (int i = 0; i <= 16; ++i) views[1].points[i].x() -= 15;  // the contour, sideways
+  // 315's "face": a frontal pattern half the size, on the chin.
+  const Eigen::Vector2d chin = views[2].points[8];
+  for (size_t i = 0; i < 68; ++i)
+    views[2].points[i] =
+        chin + 0.5 * (views[0].points[i] - views[0].points[8]) + Eigen::Vector2d(-10, -20);
+  const PoseEstimate e = estimatePose(views, templateLandmarks(), PoseOptions{});
+  ASSERT_EQ(e.dropped, std::vector<std::string>{"315"});
+  ASSERT_EQ(e.triangulation.cameras.size(), 2u);
+  for (int i = 0; i <= 16; ++i) EXPECT_FALSE(e.triangulation.used[i]) << i;
+  const double err = rotationAngleDeg(e.pose.rotation, truth.rotation);
+  EXPECT_LT(err, 0.5);
+  EXPECT_NEAR(e.pose.scale / truth.scale, 1.0, 0.01);
+  // Kept, the false face turns the head; the two good views with the jaw are biased too.
+  PoseOptions keep_all;
+  keep_all.max_view_scale = 0;
+  const double kept = rotationAngleDeg(
+      estimatePose(views, templateLandmarks(), keep_all).pose.rotation, truth.rotation);
+  PoseOptions two;
+  const double jaw = rotationAngleDeg(
+      estimatePose({views[0], views[1]}, templateLandmarks(), two).pose.rotation, truth.rotation);
+  std::cout << "false face in 315: left out " << err << " deg, kept " << kept
+            << " deg; 000 + 045 with the jaw " << jaw << " deg\n";
+  EXPECT_GT(kept, 1.5);
+  EXPECT_GT(jaw, 1.5);
+  // Faces of the same size are all kept (the per-view scale refines a few per cent).
+  auto same = project(truth, {camera("000", 0), camera("045", 45, 1.2), camera("315", 315, 0.9)});
+  EXPECT_TRUE(estimatePose(same, templateLandmarks(), PoseOptions{}).dropped.empty());
+  // Two views: nothing to leave out, a false face there is the residual check's to judge.
+  EXPECT_THROW(estimatePose({views[0], views[2]}, templateLandmarks(), PoseOptions{}), Error);
 }
