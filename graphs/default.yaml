@@ -45,7 +45,10 @@ nodes:
     # both as before (the veil's strands are real, and the hull would carve them). Mask IoU
     # with no strokes: views >= 0.85 53 -> 54 of 56 (curly 045 0.840 -> 0.866), mean curly
     # 0.900 -> 0.917, wavy 0.888 -> 0.904, short 0.939 -> 0.947; the strands are the same.
-    params: { dark_locks: true, reach: true, veil_share: 0.5, veil_face_share: 0.3 }
+    # veil_far (segment version 17): the mask drops, pixel by pixel, the skin-coloured pixels
+    # of a veil beyond the veil rule's skin reach (behind a profile's ear, the sparse crown):
+    # harolongo 090 0.807 -> 0.818, short 135 0.935 -> 0.950; the silhouette keeps them.
+    params: { dark_locks: true, reach: true, veil_share: 0.5, veil_face_share: 0.3, veil_far: true }
   orient2d:
     type: orient2d
     foreach: views

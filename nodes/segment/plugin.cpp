@@ -67,6 +67,10 @@ const NodeSpec& spec() {
                     "silhouette keeps it down to 0.25: see README, \"Mask and silhouette\")"),
           paramSpec("veil_face_share", ParamType::Float, "0.15", 0.15, 0.9,
                     "the same where a face was found (the silhouette: 0.15)"),
+          boolParam("veil_far", "false",
+                    "the mask drops, pixel by pixel, skin-coloured pixels of a veil beyond the "
+                    "veil rule's skin reach (ours; not in the silhouette: see README, \"The far "
+                    "veil\")"),
       }};
   return s;
 }
@@ -159,6 +163,7 @@ void run(NodeContext& ctx) {
     opt.reach = p.getBool("reach");
     opt.veil_share = float(p.getFloat("veil_share"));
     opt.veil_face_share = float(p.getFloat("veil_face_share"));
+    opt.veil_far = p.getBool("veil_far");
     opt.find_face = !ctx.view() || faceMayShow(ctx.view()->azimuth_deg);
     ctx.progress(0.2, "GrabCut");
     // Not waiting for the Lab lattice here: GrabCut does not need it, and it is built on the
@@ -187,7 +192,7 @@ void run(NodeContext& ctx) {
   ctx.progress(1.0);
 }
 
-const NodeDescriptor kDescriptor{kAbiVersion, "segment", 16, &spec, &run};
+const NodeDescriptor kDescriptor{kAbiVersion, "segment", 17, &spec, &run};
 
 }  // namespace
 

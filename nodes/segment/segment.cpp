@@ -95,6 +95,14 @@ constexpr float kVeilFaceShare = 0.15f;
 constexpr double kVeilMaxHairToSkin = 0.9;
 /// The pixel's own colour is tested too only where the backdrop's Gaussian share is under this.
 constexpr float kVeilOwnColourBackdrop = 0.1f;
+/// The mask's far veil (`veil_far`): beyond kVeilMinSkin's reach, the skin's Gaussian mean at
+/// this sigma (px), where it holds kVeilMinSkin of skin (a veil wider than the skin's
+/// neighbourhood: behind a profile's ear, the sparse crown, a back view's nape).
+constexpr double kVeilFarSigma = 45.0;
+/// ... a pixel whose own colour lies this near the hair-skin line (squared misfit per
+/// |hair - skin|^2) and under half hair goes: lit strands are off that line in chromaticity
+/// (wavy 270's blond lights, 0.919 -> 0.907 without it), skin between strands on it.
+constexpr float kVeilFarMisfit = 0.002f;
 
 /// Largest detected face (image coordinates), or an empty rect. Retries on a 2x image when
 /// the face is small.
@@ -562,6 +570,27 @@ cv::Mat gaussianMean(const cv::Mat& lin, const cv::Mat& m8, double sigma, cv::Ma
   return num / d3;
 }
 
+/// gaussianMean at a quarter of the resolution, for wide sigmas (a 45 px Gaussian at full
+/// resolution cost 180-240 ms a view; the mean is smooth at that scale anyway).
+cv::Mat gaussianMeanCoarse(const cv::Mat& lin, const cv::Mat& m8, double sigma, cv::Mat& share) {
+  constexpr int kStep = 4;
+  const cv::Size small((lin.cols + kStep - 1) / kStep, (lin.rows + kStep - 1) / kStep);
+  cv::Mat w, w3, num, den;
+  m8.convertTo(w, CV_32F, 1.0 / 255);
+  cv::Mat ch[3] = {w, w, w};
+  cv::merge(ch, 3, w3);
+  cv::resize(lin.mul(w3), num, small, 0, 0, cv::INTER_AREA);
+  cv::resize(w, den, small, 0, 0, cv::INTER_AREA);
+  cv::GaussianBlur(num, num, cv::Size(0, 0), sigma / kStep);
+  cv::GaussianBlur(den, den, cv::Size(0, 0), sigma / kStep);
+  cv::resize(num, num, lin.size(), 0, 0, cv::INTER_LINEAR);
+  cv::resize(den, share, lin.size(), 0, 0, cv::INTER_LINEAR);
+  const cv::Mat d = cv::max(share, 1e-12f);
+  cv::Mat dc[3] = {d, d, d}, d3;
+  cv::merge(dc, 3, d3);
+  return num / d3;
+}
+
 /// The hair's share a of colour c, by least squares c - p = a (hair - p) [+ t (q - p)]: p the
 /// colour behind the hair, q a third colour of the mix when `use_q`. False when hair and p
 /// are too alike to tell; `r2` is the residual's squared length, `n2` |hair - p|^2.
@@ -602,7 +631,8 @@ namespace {
 /// (may be null; the size of `sub`) gets the pixels kept whose share is under `veil_share`.
 void dropVeilRegions(const cv::Mat& lin, cv::Mat& sub, const cv::Mat& silhouette,
                      const cv::Mat& textured, const cv::Mat& backdrop, const cv::Mat& skin_allowed,
-                     const cv::Mat& kept, bool face_found, cv::Mat* veil, float veil_share) {
+                     const cv::Mat& kept, bool face_found, cv::Mat* veil, float veil_share,
+                     bool veil_far) {
   cv::Mat skin = silhouette & ~textured & ~sub & ~backdrop;
   if (!skin_allowed.empty()) skin &= skin_allowed;
   const cv::Mat core = detail::maskCore(sub);
@@ -613,11 +643,17 @@ void dropVeilRegions(const cv::Mat& lin, cv::Mat& sub, const cv::Mat& silhouette
   if (hm[0] + hm[1] + hm[2] > kVeilMaxHairToSkin * (sm[0] + sm[1] + sm[2])) return;
   const cv::Vec3f hair{float(hm[0]), float(hm[1]), float(hm[2])};
   const float hair_sum = hair[0] + hair[1] + hair[2];
-  cv::Mat have_skin, have_backdrop, skin_mean, backdrop_mean, colour;
+  cv::Mat have_skin, have_backdrop, skin_mean, backdrop_mean, colour, have_far, far_mean;
+  // The far veil is the mask's only (the hull would carve its strands) and not beside a
+  // found face (the lit locks round a lit face: wavy 315 -0.004, long 315 -0.004 with it).
+  const bool far = veil && veil_far && !face_found;
   tbb::parallel_invoke(
       [&] { skin_mean = detail::gaussianMean(lin, skin, kVeilSkinSigma, have_skin); },
       [&] { backdrop_mean = detail::gaussianMean(lin, backdrop, kVeilSkinSigma, have_backdrop); },
-      [&] { cv::GaussianBlur(lin, colour, cv::Size(0, 0), kVeilWindow); });
+      [&] { cv::GaussianBlur(lin, colour, cv::Size(0, 0), kVeilWindow); },
+      [&] {
+        if (far) far_mean = detail::gaussianMeanCoarse(lin, skin, kVeilFarSigma, have_far);
+      });
   const float share = face_found ? kVeilFaceShare : kVeilShare;
   const float cut = veil ? std::max(share, veil_share) : share;
   const cv::Mat before = sub.clone();
@@ -625,7 +661,19 @@ void dropVeilRegions(const cv::Mat& lin, cv::Mat& sub, const cv::Mat& silhouette
   tbb::parallel_for(0, sub.rows, [&](int y) {
     for (int x = 0; x < sub.cols; ++x) {
       if (!before.at<uint8_t>(y, x) || kept.at<uint8_t>(y, x)) continue;
-      if (have_skin.at<float>(y, x) < kVeilMinSkin) continue;
+      if (have_skin.at<float>(y, x) < kVeilMinSkin) {
+        // Beyond the skin's reach the region's colour says little (the skin mean is far), so
+        // the far veil is judged pixel by pixel: a pixel of skin colour between strands goes.
+        if (!far || have_far.at<float>(y, x) < kVeilMinSkin) continue;
+        const cv::Vec3f s = far_mean.at<cv::Vec3f>(y, x);
+        if (hair_sum > kVeilMaxHairToSkin * (s[0] + s[1] + s[2])) continue;
+        float a, r2, n2;
+        if (detail::hairShare(lin.at<cv::Vec3f>(y, x), hair, s, backdrop_mean.at<cv::Vec3f>(y, x),
+                              have_backdrop.at<float>(y, x) > kVeilMinBackdrop, a, r2, n2) &&
+            a < 0.5f && r2 < kVeilFarMisfit * n2)
+          veil->at<uint8_t>(y, x) = 255;
+        continue;
+      }
       // The same test locally: smooth patches of the hair's own shadows pass for skin in a
       // turned view (the face's skin colours hold the hair's browns), and a dark lock beside
       // one unmixes as all "skin" (sintel 315's far lock, 0.920 -> 0.830 without this).
@@ -657,7 +705,7 @@ void dropVeilRegions(const cv::Mat& lin, cv::Mat& sub, const cv::Mat& silhouette
 
 cv::Mat dropSkinMixes(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues& cues,
                       const cv::Mat& keep, const cv::Rect& face, cv::Mat* veil, float veil_share,
-                      float veil_face_share) {
+                      float veil_face_share, bool veil_far) {
   cv::Mat out = mask >= 128;
   if (veil) *veil = cv::Mat::zeros(out.size(), CV_8U);
   if (cues.backdrop.empty() || cues.silhouette.empty() || cues.textured.empty()) return out;
@@ -719,7 +767,7 @@ cv::Mat dropSkinMixes(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues&
   cv::Mat veil_roi = veil ? (*veil)(roi) : cv::Mat();  // a view: lands in `veil`
   dropVeilRegions(lin, sub, cues.silhouette(roi), cues.textured(roi), backdrop, face_skin, kept,
                   !face.empty(), veil ? &veil_roi : nullptr,
-                  face.empty() ? veil_share : veil_face_share);
+                  face.empty() ? veil_share : veil_face_share, veil_far);
   return out;
 }
 
@@ -1517,7 +1565,7 @@ SegmentResult segmentHair(const cv::Mat& bgr, const StrokeLabels& labels,
     // skin colours count as skin: the lit hair's smooth patches inside a lock beside the face
     // served as "skin" too (harolongo 000 0.79 -> 0.75).
     mask = dropSkinMixes(bgr, mask, cues, trimap == cv::GC_FGD, res.face, &veil, options.veil_share,
-                         options.veil_face_share);
+                         options.veil_face_share, options.veil_far);
     // A dark, smooth lock (the far side's, in a face's shadow) started as probably not hair
     // and GrabCut's background model learnt its colour: what touches the mask with the
     // saturation of the hair's shadows is added back.

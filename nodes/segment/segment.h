@@ -79,6 +79,8 @@ struct SegmentOptions {
   /// (0.15 with a face): the veil's strands are real and the hull would carve them.
   float veil_share = 0.25f;
   float veil_face_share = 0.15f;
+  /// The mask drops the far veil too (dropSkinMixes' `veil_far`): the silhouette keeps it.
+  bool veil_far = false;
 };
 
 struct SegmentResult {
@@ -174,11 +176,14 @@ cv::Mat linkedTo(const cv::Mat& pixels, const cv::Mat& seeds, int bridge);
 /// colour is under half hair too (unless the backdrop is near) is dropped, where the skin is
 /// lighter than the hair. `veil` (may be null) receives the pixels kept whose region is under
 /// `veil_share` hair (`veil_face_share` with a face) by the same test: what a truer mask drops
-/// beyond the returned one.
+/// beyond the returned one. With `veil_far` (no face found), `veil` also receives the far
+/// veil: pixels beyond that skin's reach (under 2 % of it at sigma 15 px) but within the
+/// skin's Gaussian mean at sigma 45 px, whose own colour is under half hair against it and
+/// lies on the hair-skin line (squared misfit under 0.002 of |hair - skin|^2).
 cv::Mat dropSkinMixes(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues& cues,
                       const cv::Mat& keep, const cv::Rect& face = cv::Rect(),
                       cv::Mat* veil = nullptr, float veil_share = 0.0f,
-                      float veil_face_share = 0.0f);
+                      float veil_face_share = 0.0f, bool veil_far = false);
 
 /// Adds dark locks GrabCut lost beside the mask: connected regions off the backdrop, not
 /// under a not-hair stroke, of the hair's chromaticity (k-means of the mask core's Lab a, b,

@@ -730,6 +730,67 @@ TEST(Segment, AVeilUnderHalfHairIsTheMasksNotTheSilhouettes) {
             0.2 * cv::countNonZero(thin));
 }
 
+// A veil beyond the veil rule's skin reach (35-50 px from a 6 px strip of smooth skin, under
+// 2 % of it at sigma 15 px): strands every fourth column over the skin, as behind a profile's
+// ear. With `veil_far` the mask drops the skin between the strands, pixel by pixel (the
+// truth's rule: those pixels hold no hair), keeps the strands, the dense hair and a patch of
+// lit hair as light as the skin's side but off the hair-skin line (a blond light); the
+// silhouette stays as it was, and without `veil_far` nothing more goes.
+TEST(Segment, AFarVeilsSkinIsTheMasksNotTheSilhouettes) {
+  const int W = 320, H = 220;
+  const cv::Vec3b bg = kMixBackdrop, hair = kMixHair, skin = kMixSkin;
+  cv::Mat img(H, W, CV_8UC3, cv::Scalar(bg[0], bg[1], bg[2]));
+  cv::Mat mask = cv::Mat::zeros(H, W, CV_8U), strip = mask.clone(), band = mask.clone();
+  cv::Mat strands = mask.clone(), lit = mask.clone();
+  strip(cv::Rect(150, 0, 6, H)).setTo(255);
+  band(cv::Rect(191, 40, 16, 110)).setTo(255);
+  for (int x = 191; x < 207; x += 4) strands(cv::Rect(x, 40, 1, 110)).setTo(255);
+  lit(cv::Rect(191, 165, 16, 30)).setTo(255);
+  mask.colRange(20, W).setTo(255);
+  mask &= ~strip;
+  const cv::Mat gaps = band & ~strands, dense = mask & ~band & ~lit;
+  // Lit hair: lighter than half way to the skin, but bluer than the line from hair to skin.
+  const cv::Vec3b light = mix(hair, skin, 0.3),
+                  blond(uint8_t(std::min(255, light[0] + 40)), light[1], uint8_t(light[2] - 30));
+  cv::RNG rng(29);
+  auto noisy = [&](const cv::Vec3b& c) {
+    const int d = rng.uniform(-6, 7);
+    return cv::Vec3b(cv::saturate_cast<uint8_t>(c[0] + d), cv::saturate_cast<uint8_t>(c[1] + d),
+                     cv::saturate_cast<uint8_t>(c[2] + d));
+  };
+  for (int y = 0; y < H; ++y)
+    for (int x = 20; x < W; ++x) {
+      cv::Vec3b& p = img.at<cv::Vec3b>(y, x);
+      if (strip.at<uint8_t>(y, x))
+        p = skin;
+      else if (gaps.at<uint8_t>(y, x))
+        p = noisy(skin);
+      else if (lit.at<uint8_t>(y, x))
+        p = noisy(blond);
+      else
+        p = noisy(hair);
+    }
+  StrandCues cues;
+  cues.backdrop = cv::Mat::zeros(H, W, CV_8U);
+  cues.backdrop.colRange(0, 20).setTo(255);
+  cues.silhouette = ~cues.backdrop;
+  cues.textured = mask.clone();
+  const cv::Mat plain = dropSkinMixes(img, mask, cues, cv::Mat());
+  cv::Mat veil, near_veil;
+  const cv::Mat near_out =
+      dropSkinMixes(img, mask, cues, cv::Mat(), cv::Rect(), &near_veil, 0.5f, 0.3f, false);
+  const cv::Mat out =
+      dropSkinMixes(img, mask, cues, cv::Mat(), cv::Rect(), &veil, 0.5f, 0.3f, true);
+  EXPECT_EQ(cv::countNonZero(out != plain), 0);  // the silhouette is the same
+  EXPECT_EQ(cv::countNonZero(near_out != plain), 0);
+  EXPECT_EQ(cv::countNonZero(out & band), cv::countNonZero(band));  // the silhouette keeps the veil
+  EXPECT_LT(cv::countNonZero(near_veil & band), 0.05 * cv::countNonZero(band));
+  EXPECT_GT(cv::countNonZero(veil & gaps), 0.9 * cv::countNonZero(gaps));
+  EXPECT_LT(cv::countNonZero(veil & strands), 0.05 * cv::countNonZero(strands));
+  EXPECT_LT(cv::countNonZero(veil & lit), 0.05 * cv::countNonZero(lit));
+  EXPECT_LT(cv::countNonZero(veil & dense), 0.01 * cv::countNonZero(dense));
+}
+
 // The face's rim against the backdrop, shaded at the silhouette's edge: one by one its pixels
 // are as dark as half hair, but beside the backdrop the pixel's own colour is no test (the
 // mix there holds the backdrop), and its region unmixes as skin and backdrop: dropped
@@ -905,6 +966,7 @@ TEST(Segment, SyntheticCaptureAgainstTruth) {
       opt.reach = true;
       opt.veil_share = 0.5f;
       opt.veil_face_share = 0.3f;
+      opt.veil_far = true;
     }
     if (std::getenv("HAIRGRAPH_SEGMENT_REACH")) opt.reach = true;  // the reach (off by default)
     if (const char* v = std::getenv("HAIRGRAPH_SEGMENT_VEIL"))     // "share,face share"
@@ -982,6 +1044,7 @@ TEST(Segment, SilhouetteIsTheDefaultMaskAndTheMaskIsTruer) {
     truer.reach = true;
     truer.veil_share = 0.5f;
     truer.veil_face_share = 0.3f;
+    truer.veil_far = true;  // the shipped graphs' mask rules, all of them
     const SegmentResult a = segmentHair(tv.photo, StrokeLabels{}, base);
     const SegmentResult b = segmentHair(tv.photo, StrokeLabels{}, truer);
     EXPECT_EQ(cv::countNonZero(a.mask != a.silhouette), 0) << tv.view;
