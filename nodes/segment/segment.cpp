@@ -556,37 +556,30 @@ bool mixColours(const cv::Mat& lin, const cv::Mat& hair0, const cv::Mat& silhoue
 
 /// Normalised Gaussian convolution: the local mean colour of `lin` (CV_32FC3) over the pixels
 /// of `m8` (CV_8U), the weights falling off at `sigma` px; `share` receives their weighted
-/// share (near 0 far from any such pixel).
-cv::Mat gaussianMean(const cv::Mat& lin, const cv::Mat& m8, double sigma, cv::Mat& share) {
-  cv::Mat w, num, w3, d3;
+/// share (near 0 far from any such pixel). With `step` > 1 the blur runs at 1 / `step` of the
+/// resolution, for wide sigmas (a 45 px Gaussian at full resolution cost 180-240 ms a view;
+/// the mean is smooth at that scale anyway).
+cv::Mat gaussianMean(const cv::Mat& lin, const cv::Mat& m8, double sigma, cv::Mat& share,
+                     int step = 1) {
+  cv::Mat w, w3, num, d3;
   m8.convertTo(w, CV_32F, 1.0 / 255);
-  cv::GaussianBlur(w, share, cv::Size(0, 0), sigma);
   cv::Mat ch[3] = {w, w, w};
   cv::merge(ch, 3, w3);
-  cv::GaussianBlur(lin.mul(w3), num, cv::Size(0, 0), sigma);
+  if (step > 1) {
+    const cv::Size small((lin.cols + step - 1) / step, (lin.rows + step - 1) / step);
+    cv::Mat den;
+    cv::resize(lin.mul(w3), num, small, 0, 0, cv::INTER_AREA);
+    cv::resize(w, den, small, 0, 0, cv::INTER_AREA);
+    cv::GaussianBlur(num, num, cv::Size(0, 0), sigma / step);
+    cv::GaussianBlur(den, den, cv::Size(0, 0), sigma / step);
+    cv::resize(num, num, lin.size(), 0, 0, cv::INTER_LINEAR);
+    cv::resize(den, share, lin.size(), 0, 0, cv::INTER_LINEAR);
+  } else {
+    cv::GaussianBlur(w, share, cv::Size(0, 0), sigma);
+    cv::GaussianBlur(lin.mul(w3), num, cv::Size(0, 0), sigma);
+  }
   const cv::Mat den = cv::max(share, 1e-12f);
   cv::Mat dc[3] = {den, den, den};
-  cv::merge(dc, 3, d3);
-  return num / d3;
-}
-
-/// gaussianMean at a quarter of the resolution, for wide sigmas (a 45 px Gaussian at full
-/// resolution cost 180-240 ms a view; the mean is smooth at that scale anyway).
-cv::Mat gaussianMeanCoarse(const cv::Mat& lin, const cv::Mat& m8, double sigma, cv::Mat& share) {
-  constexpr int kStep = 4;
-  const cv::Size small((lin.cols + kStep - 1) / kStep, (lin.rows + kStep - 1) / kStep);
-  cv::Mat w, w3, num, den;
-  m8.convertTo(w, CV_32F, 1.0 / 255);
-  cv::Mat ch[3] = {w, w, w};
-  cv::merge(ch, 3, w3);
-  cv::resize(lin.mul(w3), num, small, 0, 0, cv::INTER_AREA);
-  cv::resize(w, den, small, 0, 0, cv::INTER_AREA);
-  cv::GaussianBlur(num, num, cv::Size(0, 0), sigma / kStep);
-  cv::GaussianBlur(den, den, cv::Size(0, 0), sigma / kStep);
-  cv::resize(num, num, lin.size(), 0, 0, cv::INTER_LINEAR);
-  cv::resize(den, share, lin.size(), 0, 0, cv::INTER_LINEAR);
-  const cv::Mat d = cv::max(share, 1e-12f);
-  cv::Mat dc[3] = {d, d, d}, d3;
   cv::merge(dc, 3, d3);
   return num / d3;
 }
@@ -652,7 +645,7 @@ void dropVeilRegions(const cv::Mat& lin, cv::Mat& sub, const cv::Mat& silhouette
       [&] { backdrop_mean = detail::gaussianMean(lin, backdrop, kVeilSkinSigma, have_backdrop); },
       [&] { cv::GaussianBlur(lin, colour, cv::Size(0, 0), kVeilWindow); },
       [&] {
-        if (far) far_mean = detail::gaussianMeanCoarse(lin, skin, kVeilFarSigma, have_far);
+        if (far) far_mean = detail::gaussianMean(lin, skin, kVeilFarSigma, have_far, 4);
       });
   const float share = face_found ? kVeilFaceShare : kVeilShare;
   const float cut = veil ? std::max(share, veil_share) : share;
