@@ -103,6 +103,17 @@ constexpr double kVeilFarSigma = 45.0;
 /// |hair - skin|^2) and under half hair goes: lit strands are off that line in chromaticity
 /// (wavy 270's blond lights, 0.919 -> 0.907 without it), skin between strands on it.
 constexpr float kVeilFarMisfit = 0.002f;
+/// The mask's local veil (`veil_local`): where the far veil's test keeps a pixel, its colour is
+/// unmixed again against the lightest figure pixel within this radius (px) instead of the far
+/// skin mean (the skin's shading changes over the 45 px of that mean; between dense strands
+/// the nearest gap shows the skin behind them best) ...
+constexpr int kVeilLocalRadius = 2;
+/// ... when that pixel is skin by the far test's line: under this share of hair against the far
+/// skin mean (a lit strand nearer the hair end is no skin) ...
+constexpr float kVeilLocalSkinShare = 0.4f;
+/// ... and this near the hair-skin line (squared misfit per |hair - skin|^2; wider than
+/// kVeilFarMisfit, as the gap's colour mixes in its strands' edges).
+constexpr float kVeilLocalMisfit = 0.005f;
 
 /// Largest detected face (image coordinates), or an empty rect. Retries on a 2x image when
 /// the face is small.
@@ -613,6 +624,35 @@ bool hairShare(const cv::Vec3f& c, const cv::Vec3f& hair, const cv::Vec3f& p, co
 
 namespace {
 
+/// The local veil's test (`veil_local`) of the pixel (x, y) of `lin`: the lightest pixel off
+/// `backdrop` within kVeilLocalRadius is the skin behind it when it lies on the line from
+/// `hair` to the far skin mean `far` near the skin end; the pixel goes when it unmixes into
+/// `hair` and that skin as under half hair.
+bool localVeilSkin(const cv::Mat& lin, const cv::Mat& backdrop, int x, int y, const cv::Vec3f& hair,
+                   const cv::Vec3f& far) {
+  float best = -1.0f;
+  cv::Vec3f light;
+  for (int v = std::max(0, y - kVeilLocalRadius); v <= std::min(lin.rows - 1, y + kVeilLocalRadius);
+       ++v)
+    for (int u = std::max(0, x - kVeilLocalRadius);
+         u <= std::min(lin.cols - 1, x + kVeilLocalRadius); ++u) {
+      if (backdrop.at<uint8_t>(v, u)) continue;
+      const cv::Vec3f& c = lin.at<cv::Vec3f>(v, u);
+      const float sum = c[0] + c[1] + c[2];
+      if (sum > best) {
+        best = sum;
+        light = c;
+      }
+    }
+  if (best < 0.0f) return false;
+  float a, r2, n2;
+  if (!detail::hairShare(light, hair, far, far, false, a, r2, n2) || a >= kVeilLocalSkinShare ||
+      r2 >= kVeilLocalMisfit * n2)
+    return false;
+  return detail::hairShare(lin.at<cv::Vec3f>(y, x), hair, light, light, false, a, r2, n2) &&
+         a < 0.5f && r2 < kStrandResidual * n2;
+}
+
 /// The last step of dropSkinMixes: the truth's half-coverage rule at the scale of a region.
 /// Pixel by pixel, the strands of a veil and the skin between them differ in lightness only,
 /// and the box means need 15 % of smooth skin around a pixel; here each mask pixel's colour
@@ -625,7 +665,7 @@ namespace {
 void dropVeilRegions(const cv::Mat& lin, cv::Mat& sub, const cv::Mat& silhouette,
                      const cv::Mat& textured, const cv::Mat& backdrop, const cv::Mat& skin_allowed,
                      const cv::Mat& kept, bool face_found, cv::Mat* veil, float veil_share,
-                     bool veil_far) {
+                     bool veil_far, bool veil_local) {
   cv::Mat skin = silhouette & ~textured & ~sub & ~backdrop;
   if (!skin_allowed.empty()) skin &= skin_allowed;
   const cv::Mat core = detail::maskCore(sub);
@@ -661,9 +701,10 @@ void dropVeilRegions(const cv::Mat& lin, cv::Mat& sub, const cv::Mat& silhouette
         const cv::Vec3f s = far_mean.at<cv::Vec3f>(y, x);
         if (hair_sum > kVeilMaxHairToSkin * (s[0] + s[1] + s[2])) continue;
         float a, r2, n2;
-        if (detail::hairShare(lin.at<cv::Vec3f>(y, x), hair, s, backdrop_mean.at<cv::Vec3f>(y, x),
-                              have_backdrop.at<float>(y, x) > kVeilMinBackdrop, a, r2, n2) &&
-            a < 0.5f && r2 < kVeilFarMisfit * n2)
+        if ((detail::hairShare(lin.at<cv::Vec3f>(y, x), hair, s, backdrop_mean.at<cv::Vec3f>(y, x),
+                               have_backdrop.at<float>(y, x) > kVeilMinBackdrop, a, r2, n2) &&
+             a < 0.5f && r2 < kVeilFarMisfit * n2) ||
+            (veil_local && localVeilSkin(lin, backdrop, x, y, hair, s)))
           veil->at<uint8_t>(y, x) = 255;
         continue;
       }
@@ -698,7 +739,7 @@ void dropVeilRegions(const cv::Mat& lin, cv::Mat& sub, const cv::Mat& silhouette
 
 cv::Mat dropSkinMixes(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues& cues,
                       const cv::Mat& keep, const cv::Rect& face, cv::Mat* veil, float veil_share,
-                      float veil_face_share, bool veil_far) {
+                      float veil_face_share, bool veil_far, bool veil_local) {
   cv::Mat out = mask >= 128;
   if (veil) *veil = cv::Mat::zeros(out.size(), CV_8U);
   if (cues.backdrop.empty() || cues.silhouette.empty() || cues.textured.empty()) return out;
@@ -760,7 +801,7 @@ cv::Mat dropSkinMixes(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues&
   cv::Mat veil_roi = veil ? (*veil)(roi) : cv::Mat();  // a view: lands in `veil`
   dropVeilRegions(lin, sub, cues.silhouette(roi), cues.textured(roi), backdrop, face_skin, kept,
                   !face.empty(), veil ? &veil_roi : nullptr,
-                  face.empty() ? veil_share : veil_face_share, veil_far);
+                  face.empty() ? veil_share : veil_face_share, veil_far, veil_local);
   return out;
 }
 
@@ -1558,7 +1599,7 @@ SegmentResult segmentHair(const cv::Mat& bgr, const StrokeLabels& labels,
     // skin colours count as skin: the lit hair's smooth patches inside a lock beside the face
     // served as "skin" too (harolongo 000 0.79 -> 0.75).
     mask = dropSkinMixes(bgr, mask, cues, trimap == cv::GC_FGD, res.face, &veil, options.veil_share,
-                         options.veil_face_share, options.veil_far);
+                         options.veil_face_share, options.veil_far, options.veil_local);
     // A dark, smooth lock (the far side's, in a face's shadow) started as probably not hair
     // and GrabCut's background model learnt its colour: what touches the mask with the
     // saturation of the hair's shadows is added back.

@@ -81,6 +81,10 @@ struct SegmentOptions {
   float veil_face_share = 0.15f;
   /// The mask drops the far veil too (dropSkinMixes' `veil_far`): the silhouette keeps it.
   bool veil_far = false;
+  /// With `veil_far`, the mask drops the local veil too: where the far veil's test keeps a
+  /// pixel, the lightest pixel beside it, when skin, is the colour behind it (see README, "The
+  /// local veil"). The silhouette keeps it.
+  bool veil_local = false;
 };
 
 struct SegmentResult {
@@ -179,11 +183,14 @@ cv::Mat linkedTo(const cv::Mat& pixels, const cv::Mat& seeds, int bridge);
 /// beyond the returned one. With `veil_far` (no face found), `veil` also receives the far
 /// veil: pixels beyond that skin's reach (under 2 % of it at sigma 15 px) but within the
 /// skin's Gaussian mean at sigma 45 px, whose own colour is under half hair against it and
-/// lies on the hair-skin line (squared misfit under 0.002 of |hair - skin|^2).
+/// lies on the hair-skin line (squared misfit under 0.002 of |hair - skin|^2). With
+/// `veil_local` too, a far-veil pixel kept by that test joins `veil` when the lightest pixel
+/// off the backdrop within 2 px lies under 0.4 hair on the hair-far-skin line (misfit under
+/// 0.005) and the pixel's colour unmixes into the hair's mean and that pixel as under half hair.
 cv::Mat dropSkinMixes(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues& cues,
                       const cv::Mat& keep, const cv::Rect& face = cv::Rect(),
                       cv::Mat* veil = nullptr, float veil_share = 0.0f,
-                      float veil_face_share = 0.0f, bool veil_far = false);
+                      float veil_face_share = 0.0f, bool veil_far = false, bool veil_local = false);
 
 /// Adds dark locks GrabCut lost beside the mask: connected regions off the backdrop, not
 /// under a not-hair stroke, of the hair's chromaticity (k-means of the mask core's Lab a, b,

@@ -954,6 +954,7 @@ TEST(Segment, SyntheticCaptureAgainstTruth) {
       opt.veil_share = 0.5f;
       opt.veil_face_share = 0.3f;
       opt.veil_far = true;
+      opt.veil_local = !std::getenv("HAIRGRAPH_SEGMENT_NO_LOCAL");
     }
     if (std::getenv("HAIRGRAPH_SEGMENT_REACH")) opt.reach = true;  // the reach (off by default)
     if (const char* v = std::getenv("HAIRGRAPH_SEGMENT_VEIL"))     // "share,face share"
@@ -988,6 +989,10 @@ TEST(Segment, SyntheticCaptureAgainstTruth) {
       fs::create_directories(pictures);
       writeImage(std::string(pictures) + "/" + view + "_auto.png",
                  overlayPicture(photo, a.mask, {}));
+      if (std::getenv("HAIRGRAPH_SEGMENT_DUMP")) {
+        writeImage(std::string(pictures) + "/" + view + "_mask.png", a.mask);
+        writeImage(std::string(pictures) + "/" + view + "_sil.png", a.silhouette);
+      }
       writeImage(std::string(pictures) + "/" + view + "_auto_err.png",
                  errorPicture(photo, a.mask, truth));
       writeImage(std::string(pictures) + "/" + view + "_strokes_err.png",
