@@ -114,6 +114,18 @@ constexpr float kVeilLocalSkinShare = 0.4f;
 /// ... and this near the hair-skin line (squared misfit per |hair - skin|^2; wider than
 /// kVeilFarMisfit, as the gap's colour mixes in its strands' edges).
 constexpr float kVeilLocalMisfit = 0.005f;
+/// The mask's smooth veil (`veil_smooth`): shaded skin (an ear's folds and shadow, a face's
+/// rim) unmixes as half hair or more against the lit skin near it, but it is smooth where
+/// strands are fine texture: a pixel whose fine detail (grey minus its Gaussian blur at 1 px,
+/// averaged over 5 x 5 px) is under this many grey levels ...
+constexpr float kVeilSmoothDetail = 3.0f;
+constexpr int kVeilSmoothWindow = 5;
+/// ... and whose region unmixes as under this share of hair (lighter than the hair's mean;
+/// smooth hair is hair's colour) goes from the mask, or whose own colour alone said hair.
+constexpr float kVeilSmoothShare = 1.0f;
+/// ... this with a face found (the smooth lit locks round a lit face: long 000 -0.002, long 315
+/// -0.0045 at 1.0).
+constexpr float kVeilSmoothFaceShare = 0.7f;
 
 /// Largest detected face (image coordinates), or an empty rect. Retries on a 2x image when
 /// the face is small.
@@ -662,10 +674,11 @@ bool localVeilSkin(const cv::Mat& lin, const cv::Mat& backdrop, int x, int y, co
 /// pixel's own colour under half hair too, it is dropped.
 /// `sub` is the mask (modified), `skin_allowed` the face's skin colours (may be empty); `veil`
 /// (may be null; the size of `sub`) gets the pixels kept whose share is under `veil_share`.
-void dropVeilRegions(const cv::Mat& lin, cv::Mat& sub, const cv::Mat& silhouette,
-                     const cv::Mat& textured, const cv::Mat& backdrop, const cv::Mat& skin_allowed,
-                     const cv::Mat& kept, bool face_found, cv::Mat* veil, float veil_share,
-                     bool veil_far, bool veil_local) {
+void dropVeilRegions(const cv::Mat& lin, const cv::Mat& bgr, cv::Mat& sub,
+                     const cv::Mat& silhouette, const cv::Mat& textured, const cv::Mat& backdrop,
+                     const cv::Mat& skin_allowed, const cv::Mat& kept, bool face_found,
+                     cv::Mat* veil, float veil_share, bool veil_far, bool veil_local,
+                     bool veil_smooth) {
   cv::Mat skin = silhouette & ~textured & ~sub & ~backdrop;
   if (!skin_allowed.empty()) skin &= skin_allowed;
   const cv::Mat core = detail::maskCore(sub);
@@ -676,7 +689,7 @@ void dropVeilRegions(const cv::Mat& lin, cv::Mat& sub, const cv::Mat& silhouette
   if (hm[0] + hm[1] + hm[2] > kVeilMaxHairToSkin * (sm[0] + sm[1] + sm[2])) return;
   const cv::Vec3f hair{float(hm[0]), float(hm[1]), float(hm[2])};
   const float hair_sum = hair[0] + hair[1] + hair[2];
-  cv::Mat have_skin, have_backdrop, skin_mean, backdrop_mean, colour, have_far, far_mean;
+  cv::Mat have_skin, have_backdrop, skin_mean, backdrop_mean, colour, have_far, far_mean, fine;
   // The far veil is the mask's only (the hull would carve its strands) and not beside a
   // found face (the lit locks round a lit face: wavy 315 -0.004, long 315 -0.004 with it).
   const bool far = veil && veil_far && !face_found;
@@ -686,7 +699,17 @@ void dropVeilRegions(const cv::Mat& lin, cv::Mat& sub, const cv::Mat& silhouette
       [&] { cv::GaussianBlur(lin, colour, cv::Size(0, 0), kVeilWindow); },
       [&] {
         if (far) far_mean = detail::gaussianMean(lin, skin, kVeilFarSigma, have_far, 4);
+      },
+      [&] {
+        if (!veil || !veil_smooth) return;
+        cv::Mat grey, blurred;
+        cv::cvtColor(bgr, grey, cv::COLOR_BGR2GRAY);
+        grey.convertTo(grey, CV_32F);
+        cv::GaussianBlur(grey, blurred, cv::Size(0, 0), 1.0);
+        cv::absdiff(grey, blurred, fine);
+        cv::blur(fine, fine, cv::Size(kVeilSmoothWindow, kVeilSmoothWindow));
       });
+  const float smooth_share = face_found ? kVeilSmoothFaceShare : kVeilSmoothShare;
   const float share = face_found ? kVeilFaceShare : kVeilShare;
   const float cut = veil ? std::max(share, veil_share) : share;
   const cv::Mat before = sub.clone();
@@ -717,7 +740,13 @@ void dropVeilRegions(const cv::Mat& lin, cv::Mat& sub, const cv::Mat& silhouette
       if (!detail::hairShare(colour.at<cv::Vec3f>(y, x), hair, s, backdrop_mean.at<cv::Vec3f>(y, x),
                              have_backdrop.at<float>(y, x) > kVeilMinBackdrop, a, r2, n2))
         continue;  // hair and skin alike: no telling
-      if (a >= cut || r2 >= kStrandResidual * n2) continue;
+      if (r2 >= kStrandResidual * n2) continue;
+      // Shaded skin is smooth; strands, even dense, are fine texture.
+      const bool smooth = !fine.empty() && fine.at<float>(y, x) < kVeilSmoothDetail;
+      if (a >= cut) {
+        if (smooth && a < smooth_share) veil->at<uint8_t>(y, x) = 255;
+        continue;
+      }
       // A strand on its own, among sparse ones, is hair by the truth's rule even where its
       // region is mostly skin: the pixel's own colour must say skin too. Not beside the
       // backdrop: the face's rim there is shaded as dark as half hair, pixel by pixel.
@@ -725,8 +754,10 @@ void dropVeilRegions(const cv::Mat& lin, cv::Mat& sub, const cv::Mat& silhouette
       if (have_backdrop.at<float>(y, x) < kVeilOwnColourBackdrop &&
           detail::hairShare(lin.at<cv::Vec3f>(y, x), hair, s, backdrop_mean.at<cv::Vec3f>(y, x),
                             have_backdrop.at<float>(y, x) > kVeilMinBackdrop, a1, r1, m1) &&
-          a1 >= 0.5f)
+          a1 >= 0.5f) {
+        if (smooth) veil->at<uint8_t>(y, x) = 255;  // a shaded fold, not a strand
         continue;
+      }
       if (a < share)
         sub.at<uint8_t>(y, x) = 0;
       else
@@ -739,7 +770,7 @@ void dropVeilRegions(const cv::Mat& lin, cv::Mat& sub, const cv::Mat& silhouette
 
 cv::Mat dropSkinMixes(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues& cues,
                       const cv::Mat& keep, const cv::Rect& face, cv::Mat* veil, float veil_share,
-                      float veil_face_share, bool veil_far, bool veil_local) {
+                      float veil_face_share, bool veil_far, bool veil_local, bool veil_smooth) {
   cv::Mat out = mask >= 128;
   if (veil) *veil = cv::Mat::zeros(out.size(), CV_8U);
   if (cues.backdrop.empty() || cues.silhouette.empty() || cues.textured.empty()) return out;
@@ -799,9 +830,9 @@ cv::Mat dropSkinMixes(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues&
     if (!allowed.empty()) allowed |= dropped;
   }
   cv::Mat veil_roi = veil ? (*veil)(roi) : cv::Mat();  // a view: lands in `veil`
-  dropVeilRegions(lin, sub, cues.silhouette(roi), cues.textured(roi), backdrop, face_skin, kept,
-                  !face.empty(), veil ? &veil_roi : nullptr,
-                  face.empty() ? veil_share : veil_face_share, veil_far, veil_local);
+  dropVeilRegions(lin, bgr(roi), sub, cues.silhouette(roi), cues.textured(roi), backdrop, face_skin,
+                  kept, !face.empty(), veil ? &veil_roi : nullptr,
+                  face.empty() ? veil_share : veil_face_share, veil_far, veil_local, veil_smooth);
   return out;
 }
 
@@ -1599,7 +1630,8 @@ SegmentResult segmentHair(const cv::Mat& bgr, const StrokeLabels& labels,
     // skin colours count as skin: the lit hair's smooth patches inside a lock beside the face
     // served as "skin" too (harolongo 000 0.79 -> 0.75).
     mask = dropSkinMixes(bgr, mask, cues, trimap == cv::GC_FGD, res.face, &veil, options.veil_share,
-                         options.veil_face_share, options.veil_far, options.veil_local);
+                         options.veil_face_share, options.veil_far, options.veil_local,
+                         options.veil_smooth);
     // A dark, smooth lock (the far side's, in a face's shadow) started as probably not hair
     // and GrabCut's background model learnt its colour: what touches the mask with the
     // saturation of the hair's shadows is added back.

@@ -85,6 +85,10 @@ struct SegmentOptions {
   /// pixel, the lightest pixel beside it, when skin, is the colour behind it (see README, "The
   /// local veil"). The silhouette keeps it.
   bool veil_local = false;
+  /// The mask drops the smooth veil too: smooth pixels (shaded skin: an ear's folds, a face's
+  /// rim) that the veil rule keeps as half hair or more, but lighter than the hair's mean (see
+  /// README, "The smooth veil"). The silhouette keeps them.
+  bool veil_smooth = false;
 };
 
 struct SegmentResult {
@@ -187,10 +191,14 @@ cv::Mat linkedTo(const cv::Mat& pixels, const cv::Mat& seeds, int bridge);
 /// `veil_local` too, a far-veil pixel kept by that test joins `veil` when the lightest pixel
 /// off the backdrop within 2 px lies under 0.4 hair on the hair-far-skin line (misfit under
 /// 0.005) and the pixel's colour unmixes into the hair's mean and that pixel as under half hair.
+/// With `veil_smooth`, a pixel within the skin's reach whose fine detail (grey minus its blur
+/// at 1 px, 5 x 5 mean) is under 3 grey levels joins `veil` when its region unmixes as at least
+/// `veil_share` but under 1 hair (0.7 with a face), or when only its own colour said hair.
 cv::Mat dropSkinMixes(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues& cues,
                       const cv::Mat& keep, const cv::Rect& face = cv::Rect(),
                       cv::Mat* veil = nullptr, float veil_share = 0.0f,
-                      float veil_face_share = 0.0f, bool veil_far = false, bool veil_local = false);
+                      float veil_face_share = 0.0f, bool veil_far = false, bool veil_local = false,
+                      bool veil_smooth = false);
 
 /// Adds dark locks GrabCut lost beside the mask: connected regions off the backdrop, not
 /// under a not-hair stroke, of the hair's chromaticity (k-means of the mask core's Lab a, b,

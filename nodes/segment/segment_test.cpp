@@ -955,6 +955,7 @@ TEST(Segment, SyntheticCaptureAgainstTruth) {
       opt.veil_face_share = 0.3f;
       opt.veil_far = true;
       opt.veil_local = !std::getenv("HAIRGRAPH_SEGMENT_NO_LOCAL");
+      opt.veil_smooth = !std::getenv("HAIRGRAPH_SEGMENT_NO_SMOOTH");
     }
     if (std::getenv("HAIRGRAPH_SEGMENT_REACH")) opt.reach = true;  // the reach (off by default)
     if (const char* v = std::getenv("HAIRGRAPH_SEGMENT_VEIL"))     // "share,face share"
