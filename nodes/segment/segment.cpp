@@ -741,10 +741,17 @@ void dropVeilRegions(const cv::Mat& lin, const cv::Mat& bgr, cv::Mat& sub,
                              have_backdrop.at<float>(y, x) > kVeilMinBackdrop, a, r2, n2))
         continue;  // hair and skin alike: no telling
       if (r2 >= kStrandResidual * n2) continue;
-      // Shaded skin is smooth; strands, even dense, are fine texture.
-      const bool smooth = !fine.empty() && fine.at<float>(y, x) < kVeilSmoothDetail;
+      // Shaded skin is smooth where strands, even dense, are fine texture. A smooth pixel's own
+      // colour is its region's, so it is judged by that (the region's colour at 3 px mixes in
+      // the skin beside a smooth lock's edge).
+      float as, rs, ns;
+      const bool smooth_skin =
+          !fine.empty() && fine.at<float>(y, x) < kVeilSmoothDetail &&
+          detail::hairShare(lin.at<cv::Vec3f>(y, x), hair, s, backdrop_mean.at<cv::Vec3f>(y, x),
+                            have_backdrop.at<float>(y, x) > kVeilMinBackdrop, as, rs, ns) &&
+          as < smooth_share && rs < kStrandResidual * ns;
       if (a >= cut) {
-        if (smooth && a < smooth_share) veil->at<uint8_t>(y, x) = 255;
+        if (smooth_skin) veil->at<uint8_t>(y, x) = 255;
         continue;
       }
       // A strand on its own, among sparse ones, is hair by the truth's rule even where its
@@ -755,7 +762,7 @@ void dropVeilRegions(const cv::Mat& lin, const cv::Mat& bgr, cv::Mat& sub,
           detail::hairShare(lin.at<cv::Vec3f>(y, x), hair, s, backdrop_mean.at<cv::Vec3f>(y, x),
                             have_backdrop.at<float>(y, x) > kVeilMinBackdrop, a1, r1, m1) &&
           a1 >= 0.5f) {
-        if (smooth) veil->at<uint8_t>(y, x) = 255;  // a shaded fold, not a strand
+        if (smooth_skin) veil->at<uint8_t>(y, x) = 255;  // a shaded fold, not a strand
         continue;
       }
       if (a < share)

@@ -786,6 +786,106 @@ TEST(Segment, AFarVeilsSkinIsTheMasksNotTheSilhouettes) {
   EXPECT_LT(cv::countNonZero(veil & dense), 0.01 * cv::countNonZero(dense));
 }
 
+// The far veil again, over skin in the strands' shade (0.35 hair by the far skin's line): the
+// strands' edges, 30 % strand over that skin, unmix against the far skin as over half hair,
+// so the far test keeps them; against the lightest pixel beside them (the shaded skin of the
+// gap) they are under half. With `veil_local` the mask drops them (the truth's rule), and keeps
+// the strands, the dense hair and a lit patch off the hair-skin line; the silhouette is the
+// same, and without `veil_local` the edges stay.
+TEST(Segment, ALocalVeilsEdgesAreUnmixedAgainstTheSkinBesideThem) {
+  const int W = 320, H = 220;
+  const cv::Vec3b bg = kMixBackdrop, hair = kMixHair, skin = kMixSkin;
+  const cv::Vec3b shaded = mix(hair, skin, 0.35), edge_colour = mix(hair, shaded, 0.3);
+  cv::Mat img(H, W, CV_8UC3, cv::Scalar(bg[0], bg[1], bg[2]));
+  cv::Mat mask = cv::Mat::zeros(H, W, CV_8U), strip = mask.clone(), band = mask.clone();
+  cv::Mat strands = mask.clone(), edges = mask.clone(), lit = mask.clone();
+  strip(cv::Rect(150, 0, 6, H)).setTo(255);
+  band(cv::Rect(191, 40, 16, 110)).setTo(255);
+  for (int x = 191; x < 207; x += 4) {
+    strands(cv::Rect(x, 40, 1, 110)).setTo(255);
+    edges(cv::Rect(x + 1, 40, 1, 110)).setTo(255);
+  }
+  lit(cv::Rect(191, 165, 16, 30)).setTo(255);
+  mask.colRange(20, W).setTo(255);
+  mask &= ~strip;
+  const cv::Mat gaps = band & ~strands & ~edges, dense = mask & ~band & ~lit;
+  const cv::Vec3b light = mix(hair, skin, 0.3),
+                  blond(uint8_t(std::min(255, light[0] + 40)), light[1], uint8_t(light[2] - 30));
+  cv::RNG rng(31);
+  for (int y = 0; y < H; ++y)
+    for (int x = 20; x < W; ++x) {
+      cv::Vec3b& p = img.at<cv::Vec3b>(y, x);
+      if (strip.at<uint8_t>(y, x))
+        p = skin;
+      else if (gaps.at<uint8_t>(y, x))
+        p = noisy(rng, shaded, 3);
+      else if (edges.at<uint8_t>(y, x))
+        p = noisy(rng, edge_colour, 3);
+      else if (lit.at<uint8_t>(y, x))
+        p = noisy(rng, blond, 6);
+      else
+        p = noisy(rng, hair, 6);
+    }
+  StrandCues cues;
+  cues.backdrop = cv::Mat::zeros(H, W, CV_8U);
+  cues.backdrop.colRange(0, 20).setTo(255);
+  cues.silhouette = ~cues.backdrop;
+  cues.textured = mask.clone();
+  const cv::Mat plain = dropSkinMixes(img, mask, cues, cv::Mat());
+  cv::Mat veil, far_veil;
+  const cv::Mat far_out =
+      dropSkinMixes(img, mask, cues, cv::Mat(), cv::Rect(), &far_veil, 0.5f, 0.3f, true, false);
+  const cv::Mat out =
+      dropSkinMixes(img, mask, cues, cv::Mat(), cv::Rect(), &veil, 0.5f, 0.3f, true, true);
+  EXPECT_EQ(cv::countNonZero(out != plain), 0);  // the silhouette is the same
+  EXPECT_EQ(cv::countNonZero(far_out != plain), 0);
+  EXPECT_LT(cv::countNonZero(far_veil & edges), 0.1 * cv::countNonZero(edges));
+  EXPECT_GT(cv::countNonZero(veil & edges), 0.9 * cv::countNonZero(edges));
+  EXPECT_GT(cv::countNonZero(veil & gaps), 0.9 * cv::countNonZero(gaps));
+  EXPECT_LT(cv::countNonZero(veil & strands), 0.05 * cv::countNonZero(strands));
+  EXPECT_LT(cv::countNonZero(veil & lit), 0.05 * cv::countNonZero(lit));
+  EXPECT_LT(cv::countNonZero(veil & dense), 0.01 * cv::countNonZero(dense));
+}
+
+// Shaded skin within the skin's reach (an ear's fold: the skin at half its light) unmixes as
+// over half hair, but it is smooth and lighter than the hair: with `veil_smooth` the mask drops
+// it; the dense (textured) hair beside it and a smooth patch of the hair's own colour stay, and
+// the silhouette is the same. Without `veil_smooth` the fold stays.
+TEST(Segment, SmoothShadedSkinIsTheMasksNotTheSilhouettes) {
+  const int W = 260, H = 160;
+  const cv::Vec3b bg = kMixBackdrop, hair = kMixHair, skin = kMixSkin;
+  const cv::Vec3b shaded = mix(cv::Vec3b(0, 0, 0), skin, 0.5);
+  cv::Mat img(H, W, CV_8UC3, cv::Scalar(skin[0], skin[1], skin[2]));
+  img.colRange(0, 20).setTo(cv::Scalar(bg[0], bg[1], bg[2]));
+  cv::Mat fold = cv::Mat::zeros(H, W, CV_8U), lock = fold.clone(), dense = fold.clone();
+  fold(cv::Rect(100, 40, 24, 80)).setTo(255);
+  lock(cv::Rect(50, 40, 24, 80)).setTo(255);
+  cv::RNG rng(37);
+  paintDenseHair(img, dense, cv::Rect(124, 0, W - 124, H), hair, rng);
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      if (fold.at<uint8_t>(y, x)) img.at<cv::Vec3b>(y, x) = noisy(rng, shaded, 1);
+      if (lock.at<uint8_t>(y, x)) img.at<cv::Vec3b>(y, x) = noisy(rng, hair, 1);
+    }
+  const cv::Mat mask = fold | lock | dense;
+  StrandCues cues = leftBackdropCues(mask);
+  cv::Mat inner;  // the fold away from its edges, whose contrast is detail
+  cv::erode(fold, inner, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(7, 7)));
+  const cv::Mat plain = dropSkinMixes(img, mask, cues, cv::Mat());
+  cv::Mat veil, rough_veil;
+  const cv::Mat rough_out = dropSkinMixes(img, mask, cues, cv::Mat(), cv::Rect(), &rough_veil, 0.5f,
+                                          0.3f, true, true, false);
+  const cv::Mat out =
+      dropSkinMixes(img, mask, cues, cv::Mat(), cv::Rect(), &veil, 0.5f, 0.3f, true, true, true);
+  EXPECT_EQ(cv::countNonZero(out != plain), 0);  // the silhouette is the same
+  EXPECT_EQ(cv::countNonZero(rough_out != plain), 0);
+  EXPECT_EQ(cv::countNonZero(out & fold), cv::countNonZero(fold));  // the veil rule keeps it
+  EXPECT_LT(cv::countNonZero(rough_veil & fold), 0.1 * cv::countNonZero(fold));
+  EXPECT_GT(cv::countNonZero(veil & inner), 0.95 * cv::countNonZero(inner));
+  EXPECT_LT(cv::countNonZero(veil & lock), 0.05 * cv::countNonZero(lock));
+  EXPECT_LT(cv::countNonZero(veil & dense), 0.01 * cv::countNonZero(dense));
+}
+
 // The face's rim against the backdrop, shaded at the silhouette's edge: one by one its pixels
 // are as dark as half hair, but beside the backdrop the pixel's own colour is no test (the
 // mix there holds the backdrop), and its region unmixes as skin and backdrop: dropped
@@ -1038,6 +1138,8 @@ TEST(Segment, SilhouetteIsTheDefaultMaskAndTheMaskIsTruer) {
     truer.veil_share = 0.5f;
     truer.veil_face_share = 0.3f;
     truer.veil_far = true;  // the shipped graphs' mask rules, all of them
+    truer.veil_local = true;
+    truer.veil_smooth = true;
     const SegmentResult a = segmentHair(tv.photo, StrokeLabels{}, base);
     const SegmentResult b = segmentHair(tv.photo, StrokeLabels{}, truer);
     EXPECT_EQ(cv::countNonZero(a.mask != a.silhouette), 0) << tv.view;
