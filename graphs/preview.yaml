@@ -33,8 +33,9 @@ nodes:
       mask: capture.mask
       guess: guess.guess
       face: guess.face
+    # the mask's rules as graphs/default.yaml
     params: { working_height: 360, iterations: 3, dark_locks: true, reach: true, veil_share: 0.5,
-              veil_face_share: 0.3, veil_far: true }  # as graphs/default.yaml
+              veil_face_share: 0.3, veil_far: true, veil_local: true, veil_smooth: true }
   orient2d:
     type: orient2d
     foreach: views

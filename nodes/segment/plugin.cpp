@@ -71,6 +71,14 @@ const NodeSpec& spec() {
                     "the mask drops, pixel by pixel, skin-coloured pixels of a veil beyond the "
                     "veil rule's skin reach (ours; not in the silhouette: see README, \"The far "
                     "veil\")"),
+          boolParam("veil_local", "false",
+                    "with veil_far, the far veil's pixels are unmixed against the lightest pixel "
+                    "beside them when it is skin (ours; not in the silhouette: see README, \"The "
+                    "local veil\")"),
+          boolParam("veil_smooth", "false",
+                    "the mask drops smooth pixels the veil rule keeps as hair but lighter than "
+                    "the hair (shaded skin: an ear's folds; ours; not in the silhouette: see "
+                    "README, \"The smooth veil\")"),
       }};
   return s;
 }
@@ -164,6 +172,8 @@ void run(NodeContext& ctx) {
     opt.veil_share = float(p.getFloat("veil_share"));
     opt.veil_face_share = float(p.getFloat("veil_face_share"));
     opt.veil_far = p.getBool("veil_far");
+    opt.veil_local = p.getBool("veil_local");
+    opt.veil_smooth = p.getBool("veil_smooth");
     opt.find_face = !ctx.view() || faceMayShow(ctx.view()->azimuth_deg);
     ctx.progress(0.2, "GrabCut");
     // Not waiting for the Lab lattice here: GrabCut does not need it, and it is built on the
@@ -192,7 +202,7 @@ void run(NodeContext& ctx) {
   ctx.progress(1.0);
 }
 
-const NodeDescriptor kDescriptor{kAbiVersion, "segment", 17, &spec, &run};
+const NodeDescriptor kDescriptor{kAbiVersion, "segment", 18, &spec, &run};
 
 }  // namespace
 
