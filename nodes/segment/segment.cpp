@@ -114,6 +114,11 @@ constexpr float kVeilLocalSkinShare = 0.4f;
 /// ... and this near the hair-skin line (squared misfit per |hair - skin|^2; wider than
 /// kVeilFarMisfit, as the gap's colour mixes in its strands' edges).
 constexpr float kVeilLocalMisfit = 0.005f;
+/// Beyond the far mean's reach too (the crown's scalp through sparse strands, whose bald part
+/// is textured by them, so no smooth skin is near), the local veil's far colour is the mean at
+/// kVeilFarSigma of the figure off the mask, at least this far from it (px: the hair the mask
+/// missed lies beside it) and lighter than the hair by the veil's test.
+constexpr int kVeilLocalFigureGap = 4;
 /// The mask's smooth veil (`veil_smooth`): shaded skin (an ear's folds and shadow, a face's
 /// rim) unmixes as half hair or more against the lit skin near it, but it is smooth where
 /// strands are fine texture: a pixel whose fine detail (grey minus its Gaussian blur at 1 px,
@@ -768,6 +773,29 @@ void dropVeilRegions(const cv::Mat& lin, const cv::Mat& bgr, cv::Mat& sub,
       if (a < share)
         sub.at<uint8_t>(y, x) = 0;
       else
+        veil->at<uint8_t>(y, x) = 255;
+    }
+  });
+  if (!far || !veil_local) return;
+  // Where no smooth skin is near at all, the local veil's far colour is the figure's off the
+  // mask, as the loop above left it (the bald scalp above a crown was in the mask until then).
+  cv::Mat near_mask, lighter, have_figure;
+  cv::dilate(sub, near_mask,
+             cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * kVeilLocalFigureGap + 1,
+                                                                   2 * kVeilLocalFigureGap + 1)));
+  cv::transform(lin, lighter, cv::Matx13f(1, 1, 1));
+  const cv::Mat figure =
+      silhouette & ~backdrop & ~near_mask & (lighter > hair_sum / kVeilMaxHairToSkin);
+  const cv::Mat figure_mean = detail::gaussianMean(lin, figure, kVeilFarSigma, have_figure, 4);
+  tbb::parallel_for(0, sub.rows, [&](int y) {
+    for (int x = 0; x < sub.cols; ++x) {
+      if (!sub.at<uint8_t>(y, x) || kept.at<uint8_t>(y, x) || veil->at<uint8_t>(y, x) ||
+          have_skin.at<float>(y, x) >= kVeilMinSkin || have_far.at<float>(y, x) >= kVeilMinSkin ||
+          have_figure.at<float>(y, x) < kVeilMinSkin)
+        continue;
+      const cv::Vec3f f = figure_mean.at<cv::Vec3f>(y, x);
+      if (hair_sum <= kVeilMaxHairToSkin * (f[0] + f[1] + f[2]) &&
+          localVeilSkin(lin, backdrop, x, y, hair, f))
         veil->at<uint8_t>(y, x) = 255;
     }
   });

@@ -847,6 +847,52 @@ TEST(Segment, ALocalVeilsEdgesAreUnmixedAgainstTheSkinBesideThem) {
   EXPECT_LT(cv::countNonZero(veil & dense), 0.01 * cv::countNonZero(dense));
 }
 
+// A veil beyond any smooth skin's reach (290 px from the only smooth patch), beside a bald
+// scalp that the strands texture (off the mask, but not smooth: no skin by the veil rule), as
+// at a profile's crown. With `veil_local` the figure off the mask, 4 px and more from it, is
+// the far colour: the skin between the strands goes from the mask, the strands and the dense
+// hair stay; the silhouette is the same, and without `veil_local` the skin stays.
+TEST(Segment, ACrownsVeilBesideATexturedScalpIsTheMasks) {
+  const int W = 420, H = 160;
+  const cv::Vec3b bg = kMixBackdrop, hair = kMixHair, skin = kMixSkin;
+  cv::Mat img(H, W, CV_8UC3, cv::Scalar(bg[0], bg[1], bg[2]));
+  cv::Mat mask = cv::Mat::zeros(H, W, CV_8U), band = mask.clone(), strands = mask.clone();
+  mask.colRange(40, 346).setTo(255);
+  band(cv::Rect(330, 0, 16, H)).setTo(255);
+  for (int x = 330; x < 346; x += 4) strands(cv::Rect(x, 0, 1, H)).setTo(255);
+  const cv::Mat gaps = band & ~strands, dense = mask & ~band;
+  cv::RNG rng(41);
+  for (int y = 0; y < H; ++y)
+    for (int x = 20; x < W; ++x) {
+      cv::Vec3b& p = img.at<cv::Vec3b>(y, x);
+      if (x < 40 || (x >= 346 && (x + y) % 9 != 0))
+        p = noisy(rng, skin, x < 40 ? 0 : 3);  // the smooth patch; the scalp
+      else if (x >= 346 || strands.at<uint8_t>(y, x) || !band.at<uint8_t>(y, x))
+        p = noisy(rng, hair, 6);  // a strand over the scalp, the veil's, the dense hair
+      else
+        p = noisy(rng, skin, 3);
+    }
+  StrandCues cues;
+  cues.backdrop = cv::Mat::zeros(H, W, CV_8U);
+  cues.backdrop.colRange(0, 20).setTo(255);
+  cues.silhouette = ~cues.backdrop;
+  cues.textured = cues.silhouette.clone();
+  cues.textured.colRange(20, 40).setTo(0);  // the one smooth patch
+  const cv::Mat plain = dropSkinMixes(img, mask, cues, cv::Mat());
+  cv::Mat veil, far_veil;
+  const cv::Mat far_out =
+      dropSkinMixes(img, mask, cues, cv::Mat(), cv::Rect(), &far_veil, 0.5f, 0.3f, true, false);
+  const cv::Mat out =
+      dropSkinMixes(img, mask, cues, cv::Mat(), cv::Rect(), &veil, 0.5f, 0.3f, true, true);
+  EXPECT_EQ(cv::countNonZero(out != plain), 0);  // the silhouette is the same
+  EXPECT_EQ(cv::countNonZero(far_out != plain), 0);
+  EXPECT_EQ(cv::countNonZero(out & band), cv::countNonZero(band));
+  EXPECT_LT(cv::countNonZero(far_veil & gaps), 0.05 * cv::countNonZero(gaps));
+  EXPECT_GT(cv::countNonZero(veil & gaps), 0.9 * cv::countNonZero(gaps));
+  EXPECT_LT(cv::countNonZero(veil & strands), 0.05 * cv::countNonZero(strands));
+  EXPECT_LT(cv::countNonZero(veil & dense), 0.01 * cv::countNonZero(dense));
+}
+
 // Shaded skin within the skin's reach (an ear's fold: the skin at half its light) unmixes as
 // over half hair, but it is smooth and lighter than the hair: with `veil_smooth` the mask drops
 // it; the dense (textured) hair beside it and a smooth patch of the hair's own colour stay, and
