@@ -50,7 +50,7 @@ nodes:
     # harolongo 090 0.807 -> 0.818, short 135 0.935 -> 0.950; the silhouette keeps them.
     # veil_local, veil_smooth (segment version 18): the far veil's pixels unmixed against the
     # skin beside them, and smooth shaded skin (an ear's folds) that the veil rule kept:
-    # harolongo 090 0.818 -> 0.829, sintel 270 0.943 -> 0.948; the silhouette keeps them.
+    # harolongo 090 0.818 -> 0.842, curly 270 0.905 -> 0.922; the silhouette keeps them.
     params: { dark_locks: true, reach: true, veil_share: 0.5, veil_face_share: 0.3, veil_far: true,
               veil_local: true, veil_smooth: true }
   orient2d:

@@ -190,10 +190,13 @@ cv::Mat linkedTo(const cv::Mat& pixels, const cv::Mat& seeds, int bridge);
 /// lies on the hair-skin line (squared misfit under 0.002 of |hair - skin|^2). With
 /// `veil_local` too, a far-veil pixel kept by that test joins `veil` when the lightest pixel
 /// off the backdrop within 2 px lies under 0.4 hair on the hair-far-skin line (misfit under
-/// 0.005) and the pixel's colour unmixes into the hair's mean and that pixel as under half hair.
+/// 0.005) and the pixel's colour unmixes into the hair's mean and that pixel as under half hair;
+/// beyond the far skin's reach as well, the same test runs with the far colour the Gaussian
+/// mean at 45 px of the figure off the mask (4 px and more from it, lighter than the hair).
 /// With `veil_smooth`, a pixel within the skin's reach whose fine detail (grey minus its blur
-/// at 1 px, 5 x 5 mean) is under 3 grey levels joins `veil` when its region unmixes as at least
-/// `veil_share` but under 1 hair (0.7 with a face), or when only its own colour said hair.
+/// at 1 px, 5 x 5 mean) is under 3 grey levels and whose own colour unmixes as under 1 hair
+/// (0.7 with a face) joins `veil` when the veil rule kept it (its region at least `veil_share`
+/// hair, or its own colour at half hair or more).
 cv::Mat dropSkinMixes(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues& cues,
                       const cv::Mat& keep, const cv::Rect& face = cv::Rect(),
                       cv::Mat* veil = nullptr, float veil_share = 0.0f,
