@@ -29,7 +29,7 @@ nodes:
       mask: capture.mask
       guess: guess.guess
       face: guess.face
-    params: { dark_locks: true, reach: true, veil_share: 0.5, veil_face_share: 0.3, veil_far: true }   # as graphs/default.yaml
+    params: { dark_locks: true, reach: true, veil_share: 0.5, veil_face_share: 0.3, veil_far: true, clothes: true }   # as graphs/default.yaml
   orient2d:
     type: orient2d
     foreach: views

@@ -48,7 +48,9 @@ nodes:
     # veil_far (segment version 17): the mask drops, pixel by pixel, the skin-coloured pixels
     # of a veil beyond the veil rule's skin reach (behind a profile's ear, the sparse crown):
     # harolongo 090 0.807 -> 0.818, short 135 0.935 -> 0.950; the silhouette keeps them.
-    params: { dark_locks: true, reach: true, veil_share: 0.5, veil_face_share: 0.3, veil_far: true }
+    # clothes (segment version 18): the mask adds the strands over dark clothes where no face
+    # was found: wavy 180 0.888 -> 0.909, curly 180 0.888 -> 0.903; the silhouette does not.
+    params: { dark_locks: true, reach: true, veil_share: 0.5, veil_face_share: 0.3, veil_far: true, clothes: true }
   orient2d:
     type: orient2d
     foreach: views

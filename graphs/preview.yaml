@@ -34,7 +34,8 @@ nodes:
       guess: guess.guess
       face: guess.face
     params: { working_height: 360, iterations: 3, dark_locks: true, reach: true, veil_share: 0.5,
-              veil_face_share: 0.3, veil_far: true }  # as graphs/default.yaml
+              veil_face_share: 0.3, veil_far: true,
+              clothes: true }  # as graphs/default.yaml
   orient2d:
     type: orient2d
     foreach: views

@@ -71,6 +71,9 @@ const NodeSpec& spec() {
                     "the mask drops, pixel by pixel, skin-coloured pixels of a veil beyond the "
                     "veil rule's skin reach (ours; not in the silhouette: see README, \"The far "
                     "veil\")"),
+          boolParam("clothes", "false",
+                    "the mask adds the strands over dark clothes, where no face was found "
+                    "(ours; not in the silhouette: see README, \"Strands over dark clothes\")"),
       }};
   return s;
 }
@@ -164,6 +167,7 @@ void run(NodeContext& ctx) {
     opt.veil_share = float(p.getFloat("veil_share"));
     opt.veil_face_share = float(p.getFloat("veil_face_share"));
     opt.veil_far = p.getBool("veil_far");
+    opt.clothes = p.getBool("clothes");
     opt.find_face = !ctx.view() || faceMayShow(ctx.view()->azimuth_deg);
     ctx.progress(0.2, "GrabCut");
     // Not waiting for the Lab lattice here: GrabCut does not need it, and it is built on the
@@ -192,7 +196,7 @@ void run(NodeContext& ctx) {
   ctx.progress(1.0);
 }
 
-const NodeDescriptor kDescriptor{kAbiVersion, "segment", 17, &spec, &run};
+const NodeDescriptor kDescriptor{kAbiVersion, "segment", 18, &spec, &run};
 
 }  // namespace
 

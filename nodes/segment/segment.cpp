@@ -103,6 +103,12 @@ constexpr double kVeilFarSigma = 45.0;
 /// |hair - skin|^2) and under half hair goes: lit strands are off that line in chromaticity
 /// (wavy 270's blond lights, 0.919 -> 0.907 without it), skin between strands on it.
 constexpr float kVeilFarMisfit = 0.002f;
+// Strands over dark clothes (`clothes`; tuned on the seven captures, see README).
+constexpr float kClothesDark = 0.35f;   ///< clothes: darker than this share of the hair's mean
+constexpr double kClothesSigma = 15.0;  ///< the clothes' and the hair's local Gaussian means (px)
+constexpr float kClothesReach = 30.0f;  ///< candidates this near the mask (px)
+/// ... whose colour lies this near the hair-clothes line (squared misfit per |hair - clothes|^2).
+constexpr float kClothesMisfit = 0.05f;
 
 /// Largest detected face (image coordinates), or an empty rect. Retries on a 2x image when
 /// the face is small.
@@ -1014,6 +1020,60 @@ cv::Mat addDarkLocks(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues& 
   return out;
 }
 
+cv::Mat addStrandsOverClothes(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues& cues) {
+  cv::Mat out = mask >= 128;
+  if (cues.backdrop.empty() || cues.silhouette.empty()) return out;
+  const cv::Rect hair = cv::boundingRect(out);
+  if (hair.empty()) return out;
+  // Colours come from a few sigmas away: the mask's box and twice the reach.
+  const int m = 2 * int(kClothesReach);
+  const cv::Rect roi = cv::Rect(hair.x - m, hair.y - m, hair.width + 2 * m, hair.height + 2 * m) &
+                       cv::Rect(0, 0, bgr.cols, bgr.rows);
+  cv::Mat sub = out(roi);  // a view: additions land in `out`
+  const cv::Mat hair0 = sub.clone(), backdrop = cues.backdrop(roi), sil = cues.silhouette(roi);
+  const cv::Mat lin = linearLight(bgr(roi));
+  const cv::Mat core = detail::maskCore(hair0);
+  if (cv::countNonZero(core) < 200) return out;
+  const cv::Scalar hm = cv::mean(lin, core);
+  const cv::Vec3f hair_mean{float(hm[0]), float(hm[1]), float(hm[2])};
+  const float dark = kClothesDark * (hair_mean[0] + hair_mean[1] + hair_mean[2]);
+  // The clothes' colour: the figure's non-hair much darker than the hair, textured or not (a
+  // shirt under strands is textured by them; skin is lighter than the strands over it, which
+  // is the veil's side).
+  cv::Mat clothes = sil & ~hair0 & ~backdrop;
+  tbb::parallel_for(0, sub.rows, [&](int y) {
+    const cv::Vec3f* c = lin.ptr<cv::Vec3f>(y);
+    uint8_t* k = clothes.ptr<uint8_t>(y);
+    for (int x = 0; x < sub.cols; ++x)
+      if (k[x] && c[x][0] + c[x][1] + c[x][2] >= dark) k[x] = 0;
+  });
+  if (cv::countNonZero(clothes) < 200) return out;
+  cv::Mat have_clothes, clothes_mean, have_hair, local_hair, d_hair;
+  tbb::parallel_invoke(
+      [&] { clothes_mean = detail::gaussianMean(lin, clothes, kClothesSigma, have_clothes, 2); },
+      [&] { local_hair = detail::gaussianMean(lin, core, kClothesSigma, have_hair, 2); },
+      [&] { cv::distanceTransform(~hair0, d_hair, cv::DIST_L2, 3); });
+  cv::Mat open = sil & ~backdrop & ~hair0;
+  if (!cues.not_hair.empty()) open &= ~cues.not_hair(roi);
+  cv::Mat candidate = cv::Mat::zeros(sub.size(), CV_8U);
+  // Each pixel reads the inputs and writes only itself: rows in parallel.
+  tbb::parallel_for(0, sub.rows, [&](int y) {
+    for (int x = 0; x < sub.cols; ++x) {
+      if (!open.at<uint8_t>(y, x) || d_hair.at<float>(y, x) > kClothesReach) continue;
+      if (have_clothes.at<float>(y, x) < kVeilMinSkin) continue;
+      const cv::Vec3f h =
+          have_hair.at<float>(y, x) >= kVeilMinSkin ? local_hair.at<cv::Vec3f>(y, x) : hair_mean;
+      float a, r2, n2;
+      if (detail::hairShare(lin.at<cv::Vec3f>(y, x), h, clothes_mean.at<cv::Vec3f>(y, x), h, false,
+                            a, r2, n2) &&
+          a >= 0.5f && r2 < kClothesMisfit * n2)
+        candidate.at<uint8_t>(y, x) = 255;
+    }
+  });
+  sub |= linkedTo(candidate, hair0, kStrandBridge);
+  return out;
+}
+
 Brightness parseBrightness(const std::string& name) {
   if (name == "none") return Brightness::None;
   if (name == "brighten") return Brightness::Brighten;
@@ -1572,6 +1632,10 @@ SegmentResult segmentHair(const cv::Mat& bgr, const StrokeLabels& labels,
   // (specks to dropIslands) linked to the hair that stays.
   if (!veil.empty()) mask = mask & ~veil;
   if (!reached.empty()) mask |= linkedTo(reached, mask, kStrandBridge);
+  // Strands over dark clothes, where no face was found (beside a face, the shaded neck and
+  // jaw pass for clothes: sintel 045 -0.032, wavy 045 -0.023 with it).
+  if (options.clothes && options.auto_guess && !res.face_found)
+    mask = addStrandsOverClothes(bgr, mask, cues);
   res.mask = mask;
   return res;
 }

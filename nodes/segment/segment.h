@@ -81,6 +81,8 @@ struct SegmentOptions {
   float veil_face_share = 0.15f;
   /// The mask drops the far veil too (dropSkinMixes' `veil_far`): the silhouette keeps it.
   bool veil_far = false;
+  /// The mask adds the strands over dark clothes (addStrandsOverClothes): the silhouette not.
+  bool clothes = false;
 };
 
 struct SegmentResult {
@@ -184,6 +186,15 @@ cv::Mat dropSkinMixes(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues&
                       const cv::Mat& keep, const cv::Rect& face = cv::Rect(),
                       cv::Mat* veil = nullptr, float veil_share = 0.0f,
                       float veil_face_share = 0.0f, bool veil_far = false);
+
+/// Adds the strands over dark clothes: pixels off the mask within 30 px of it, on the figure
+/// off the backdrop and not under a not-hair stroke, whose colour (linear light) unmixes into
+/// the hair's local colour (the mask core's Gaussian mean, sigma 15 px) and the clothes' (the
+/// Gaussian mean of the figure's non-hair darker than 0.35 of the hair's mean lightness,
+/// textured or not: strands over a shirt texture it) as at least half hair, on the line
+/// between them (squared misfit under 0.05 of |hair - clothes|^2), linked to the mask through
+/// gaps of at most 4 px. Only adds.
+cv::Mat addStrandsOverClothes(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues& cues);
 
 /// Adds dark locks GrabCut lost beside the mask: connected regions off the backdrop, not
 /// under a not-hair stroke, of the hair's chromaticity (k-means of the mask core's Lab a, b,

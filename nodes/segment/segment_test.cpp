@@ -786,6 +786,60 @@ TEST(Segment, AFarVeilsSkinIsTheMasksNotTheSilhouettes) {
   EXPECT_LT(cv::countNonZero(veil & dense), 0.01 * cv::countNonZero(dense));
 }
 
+// Strands over a dark shirt: the shirt under them is textured by them, so its colour comes
+// from its own dark pixels. A strand pixel unmixes as all hair against it and joins the
+// mask; the shirt between the strands, the strands beyond the reach and those under a
+// not-hair stroke stay out, and a lit skin patch beside the hair is not "clothes".
+TEST(Segment, StrandsOverDarkClothesAreAdded) {
+  const int W = 300, H = 200;
+  const cv::Vec3b bg = kMixBackdrop, hair = kMixHair, skin = kMixSkin, shirt(40, 15, 8);
+  cv::Mat img(H, W, CV_8UC3, cv::Scalar(bg[0], bg[1], bg[2]));
+  cv::Mat mask = cv::Mat::zeros(H, W, CV_8U), near = mask.clone(), far = mask.clone();
+  cv::Mat gaps = mask.clone(), struck = mask.clone(), skin_patch = mask.clone();
+  mask(cv::Rect(20, 0, 100, H)).setTo(255);
+  skin_patch(cv::Rect(120, 0, 30, 40)).setTo(255);
+  for (int x = 120; x < 146; x += 3) near(cv::Rect(x, 60, 1, H - 60)).setTo(255);
+  for (int x = 220; x < 240; x += 3) far(cv::Rect(x, 60, 1, H - 60)).setTo(255);
+  for (int x = 120; x < 146; x += 3) struck(cv::Rect(x, 150, 1, 20)).setTo(255);
+  cv::Mat shirt_area = cv::Mat::zeros(H, W, CV_8U);
+  shirt_area(cv::Rect(120, 60, W - 140, H - 60)).setTo(255);
+  gaps = shirt_area & ~near & ~far;
+  const cv::Mat not_hair = struck.clone();
+  cv::RNG rng(31);
+  for (int y = 0; y < H; ++y)
+    for (int x = 20; x < W - 20; ++x) {
+      cv::Vec3b& p = img.at<cv::Vec3b>(y, x);
+      cv::Vec3b c = skin;
+      if (mask.at<uint8_t>(y, x) || near.at<uint8_t>(y, x) || far.at<uint8_t>(y, x))
+        c = hair;
+      else if (shirt_area.at<uint8_t>(y, x))
+        c = shirt;
+      const int d = rng.uniform(-5, 6);
+      p = cv::Vec3b(cv::saturate_cast<uint8_t>(c[0] + d), cv::saturate_cast<uint8_t>(c[1] + d),
+                    cv::saturate_cast<uint8_t>(c[2] + d));
+    }
+  StrandCues cues;
+  cues.backdrop = cv::Mat::zeros(H, W, CV_8U);
+  cues.backdrop.colRange(0, 20).setTo(255);
+  cues.backdrop.colRange(W - 20, W).setTo(255);
+  cues.silhouette = ~cues.backdrop;
+  cues.textured = mask | shirt_area;
+  cues.not_hair = not_hair;
+  const cv::Mat out = addStrandsOverClothes(img, mask, cues);
+  EXPECT_EQ(cv::countNonZero(mask & ~out), 0);  // only adds
+  const cv::Mat added = out & ~mask;
+  const cv::Mat near_free = near & ~struck;
+  EXPECT_GT(cv::countNonZero(added & near_free), 0.9 * cv::countNonZero(near_free));
+  EXPECT_LT(cv::countNonZero(added & gaps), 0.02 * cv::countNonZero(gaps));
+  EXPECT_EQ(cv::countNonZero(added & far), 0);
+  EXPECT_EQ(cv::countNonZero(added & struck), 0);
+  EXPECT_LT(cv::countNonZero(added & skin_patch), 0.02 * cv::countNonZero(skin_patch));
+  // Nothing dark to unmix against: nothing added.
+  cv::Mat plain = img.clone();
+  plain.setTo(cv::Scalar(skin[0], skin[1], skin[2]), shirt_area & ~near & ~far);
+  EXPECT_EQ(cv::countNonZero(addStrandsOverClothes(plain, mask, cues) != mask), 0);
+}
+
 // The face's rim against the backdrop, shaded at the silhouette's edge: one by one its pixels
 // are as dark as half hair, but beside the backdrop the pixel's own colour is no test (the
 // mix there holds the backdrop), and its region unmixes as skin and backdrop: dropped
@@ -954,6 +1008,7 @@ TEST(Segment, SyntheticCaptureAgainstTruth) {
       opt.veil_share = 0.5f;
       opt.veil_face_share = 0.3f;
       opt.veil_far = true;
+      opt.clothes = true;
     }
     if (std::getenv("HAIRGRAPH_SEGMENT_REACH")) opt.reach = true;  // the reach (off by default)
     if (const char* v = std::getenv("HAIRGRAPH_SEGMENT_VEIL"))     // "share,face share"
@@ -1032,6 +1087,7 @@ TEST(Segment, SilhouetteIsTheDefaultMaskAndTheMaskIsTruer) {
     truer.veil_share = 0.5f;
     truer.veil_face_share = 0.3f;
     truer.veil_far = true;  // the shipped graphs' mask rules, all of them
+    truer.clothes = true;
     const SegmentResult a = segmentHair(tv.photo, StrokeLabels{}, base);
     const SegmentResult b = segmentHair(tv.photo, StrokeLabels{}, truer);
     EXPECT_EQ(cv::countNonZero(a.mask != a.silhouette), 0) << tv.view;
