@@ -196,7 +196,7 @@ void run(NodeContext& ctx) {
   ctx.progress(1.0);
 }
 
-const NodeDescriptor kDescriptor{kAbiVersion, "segment", 18, &spec, &run};
+const NodeDescriptor kDescriptor{kAbiVersion, "segment", 19, &spec, &run};
 
 }  // namespace
 

@@ -64,6 +64,10 @@ constexpr float kStrandReach = 30.0f;     ///< the reach: this far from the gues
 constexpr int kStrandBridge = 2;          ///< its tips link through gaps of twice this (px)
 constexpr float kStrandGuard = 3.0f;      ///< beyond the near band, this far from the non-hair
 constexpr int kStrandSpeck = 100;         ///< smooth specks (px) under this are gaps, not skin
+/// A pixel only the strokes' colours call not hair is taken when its colour lies this near
+/// the hair-backdrop line (squared misfit per |hair - backdrop|^2; curly 000 and 090 with
+/// strokes +0.034 and +0.008 at 0.01, 090 -0.009 at 0.05).
+constexpr float kOffColourMisfit = 0.01f;
 /// Least share of smooth skin in that box for dropSkinMixes: smaller smooth patches are holes
 /// in the hair as often as skin.
 constexpr float kSkinMinShare = 0.15f;
@@ -809,7 +813,19 @@ cv::Mat addStrandsOverBackdrop(const cv::Mat& bgr, const cv::Mat& mask, const St
   // the user said not hair, and nearer the backdrop than to the figure's non-hair (a smooth
   // cheek beside a lock is in the lock's shadow, darker, and near the hair's colour).
   cv::Mat allowed = near & (textured | ~sil);
-  if (!cues.not_hair.empty()) allowed &= ~cues.not_hair(roi);
+  // What only the strokes' colours call not hair is a hair-backdrop mix all the same when
+  // its colour lies on the line between the two: frizz over the backdrop whose mixes come
+  // near a grey shirt's colours (curly 000 with strokes lost its frizz, 0.945 -> 0.903); the
+  // skin of a profile under frizz is off that line.
+  const cv::Mat off =
+      cues.off_colour.empty() ? cv::Mat::zeros(sub.size(), CV_8U) : cv::Mat(cues.off_colour(roi));
+  if (!cues.not_hair.empty()) allowed &= ~(cues.not_hair(roi) & ~off);
+  auto onHairBackdropLine = [&](int y, int x, const cv::Vec3f& h) {
+    float a, r2, n2;
+    return detail::hairShare(lin.at<cv::Vec3f>(y, x), h, mc.backdrop.at<cv::Vec3f>(y, x), h, false,
+                             a, r2, n2) &&
+           a >= 0.5f && r2 < kOffColourMisfit * n2;
+  };
   // Each pixel reads the inputs and writes only itself: rows in parallel.
   tbb::parallel_for(0, sub.rows, [&](int y) {
     for (int x = 0; x < sub.cols; ++x) {
@@ -821,7 +837,9 @@ cv::Mat addStrandsOverBackdrop(const cv::Mat& bgr, const cv::Mat& mask, const St
                              mc.skin.at<cv::Vec3f>(y, x),
                              mc.have_skin.at<float>(y, x) >= kStrandMinShare, a, r2, n2))
         continue;  // hair and background alike: no telling
-      if (a >= 0.5f && r2 < kStrandResidual * n2) sub.at<uint8_t>(y, x) = 255;
+      if (a >= 0.5f && r2 < kStrandResidual * n2 &&
+          (!off.at<uint8_t>(y, x) || onHairBackdropLine(y, x, mc.hair)))
+        sub.at<uint8_t>(y, x) = 255;
     }
   });
   if (!reach_on) return out;
@@ -842,7 +860,7 @@ cv::Mat addStrandsOverBackdrop(const cv::Mat& bgr, const cv::Mat& mask, const St
         local_hair = weightedMean(lin, wc, kStrandRadius, have_local);
       });
   cv::Mat open = textured | ~sil;
-  if (!cues.not_hair.empty()) open &= ~cues.not_hair(roi);
+  if (!cues.not_hair.empty()) open &= ~(cues.not_hair(roi) & ~off);
   cv::Mat candidate = cv::Mat::zeros(sub.size(), CV_8U);
   tbb::parallel_for(0, sub.rows, [&](int y) {
     for (int x = 0; x < sub.cols; ++x) {
@@ -861,6 +879,10 @@ cv::Mat addStrandsOverBackdrop(const cv::Mat& bgr, const cv::Mat& mask, const St
       if (!half && have_local.at<float>(y, x) >= kStrandMinShare)
         half = detail::hairShare(c, local_hair.at<cv::Vec3f>(y, x), p, q, use_q, a, r2, n2) &&
                a >= 0.5f && r2 < kStrandResidual * n2;
+      if (half && off.at<uint8_t>(y, x))
+        half = onHairBackdropLine(y, x, mc.hair) ||
+               (have_local.at<float>(y, x) >= kStrandMinShare &&
+                onHairBackdropLine(y, x, local_hair.at<cv::Vec3f>(y, x)));
       if (half) candidate.at<uint8_t>(y, x) = 255;
     }
   });
@@ -1605,8 +1627,10 @@ SegmentResult segmentHair(const cv::Mat& bgr, const StrokeLabels& labels,
     // Not where the user said not hair, nor where their strokes' colours say so (the skin of
     // a curly profile under frizz, beside the backdrop, unmixes as half hair).
     if (have_strokes && !labels.not_hair.empty()) cues.not_hair = labels.not_hair.clone();
-    if (!off_colour.empty())
+    if (!off_colour.empty()) {
+      cues.off_colour = cues.not_hair.empty() ? off_colour : (off_colour & ~cues.not_hair);
       cues.not_hair = cues.not_hair.empty() ? off_colour : (cues.not_hair | off_colour);
+    }
     mask = addStrandsOverBackdrop(bgr, mask, cues, options.reach, &reached);
     // The reach's tips are the mask's, not the silhouette's: the steps below see the mask
     // without them, and they join the mask at the end.

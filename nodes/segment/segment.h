@@ -148,6 +148,8 @@ struct StrandCues {
   cv::Mat textured;    ///< textured enough to be hair
   cv::Mat guess;       ///< the first guess's (probable) hair
   cv::Mat not_hair;    ///< the user's not-hair strokes (may be empty)
+  /// The part of `not_hair` that only the strokes' colours call not hair (may be empty).
+  cv::Mat off_colour;
 };
 /// Adds the pixels that are at least half hair over the plain background: each candidate's
 /// colour (linear light) is unmixed into the hair's colour (the mask's core), the backdrop's

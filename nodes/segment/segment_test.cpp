@@ -413,6 +413,29 @@ TEST(Segment, SparseTipsLinkedToTheHairAreAdded) {
   // The user's not-hair strokes win.
   cues.not_hair = tips.clone();
   EXPECT_EQ(cv::countNonZero(addStrandsOverBackdrop(img, mask, cues) & tips), 0);
+  // What only the strokes' colours call not hair: the tips, on the hair-backdrop line, are
+  // taken; tips tinted half way to the skin (off that line) are not, though they are
+  // taken when nothing calls them not hair.
+  cv::Mat tinted_img = img.clone(), tinted = cv::Mat::zeros(H, W, CV_8U);
+  for (int y = 50; y < 130; y += 20)
+    for (int x = 102; x <= 127; x += 3) {
+      tinted_img.at<cv::Vec3b>(y, x) = mix(mix(hair, skin, 0.6), bg, 0.8);
+      tinted.at<uint8_t>(y, x) = 255;
+    }
+  cues.not_hair = tips | ring;
+  cues.off_colour = cues.not_hair.clone();
+  const cv::Mat by_colour = addStrandsOverBackdrop(img, mask, cues, true);
+  EXPECT_EQ(cv::countNonZero(by_colour & beyond), cv::countNonZero(beyond));
+  EXPECT_EQ(cv::countNonZero(by_colour & ring), 0);
+  const cv::Mat tinted_off = addStrandsOverBackdrop(tinted_img, mask, cues, true);
+  EXPECT_EQ(cv::countNonZero(tinted_off & tinted & ~near), 0);
+  EXPECT_GT(cv::countNonZero(tinted_off & beyond & ~tinted),
+            0.5 * cv::countNonZero(beyond & ~tinted));
+  StrandCues free = cues;
+  free.not_hair = cv::Mat();
+  free.off_colour = cv::Mat();
+  const cv::Mat tinted_free = addStrandsOverBackdrop(tinted_img, mask, free, true);
+  EXPECT_GT(cv::countNonZero(tinted_free & tinted & ~near), 0.5 * cv::countNonZero(tinted & ~near));
 }
 
 namespace {
