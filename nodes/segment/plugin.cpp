@@ -38,7 +38,8 @@ const NodeSpec& spec() {
                      "hair mask at working height, 255 = hair (at least half of a pixel)", ".png"),
           outputPort("silhouette", port::kMask,
                      "the mask the 3D stages take (hull, orientations, trace): without the "
-                     "reach's tips and the veil under veil_share hair (README)",
+                     "reach's tips and strands over dark clothes, and with the veil under "
+                     "veil_share hair (README)",
                      ".png"),
           outputPort("grey", port::kImage,
                      "segmented grey photo (brightness preset applied), 0 off the silhouette",

@@ -88,8 +88,9 @@ struct SegmentOptions {
 struct SegmentResult {
   cv::Mat mask;  ///< CV_8U, 255 = hair: the truest estimate (at least half of a pixel hair)
   /// CV_8U, 255 = hair: the mask the 3D stages take (hull, orientations, trace): without the
-  /// reach's sparse tips and the veil between a quarter and `veil_share` hair (see README,
-  /// "Mask and silhouette"). The same as `mask` with the node's defaults.
+  /// reach's sparse tips and the strands over dark clothes, with the veil between a quarter
+  /// and `veil_share` hair (see README, "Mask and silhouette"). The same as `mask` with the
+  /// node's defaults.
   cv::Mat silhouette;
   cv::Mat trimap;  ///< GrabCut labels used to start (GC_BGD ... GC_PR_FGD)
   bool face_found = false;
@@ -248,11 +249,12 @@ std::vector<std::string> checkMask(const cv::Mat& mask, const std::string& what)
 
 /// Grey photo with 0 outside the mask (orient2d's input).
 cv::Mat segmentedGrey(const cv::Mat& bgr, const cv::Mat& mask);
-/// The overlay's tints (BGR): the hair of both masks, the mask's own pixels (the reach's tips),
+/// The overlay's tints (BGR): the hair of both masks, the mask's own pixels (the reach's tips,
+/// the strands over dark clothes),
 /// the silhouette's own (the veil the 3D stages keep and the mask leaves out).
 namespace overlay_colour {
 const cv::Vec3b kHair(0, 255, 0);              ///< green: hair in both
-const cv::Vec3b kMaskOnly(0, 140, 255);        ///< orange: the mask's only (the reach's tips)
+const cv::Vec3b kMaskOnly(0, 140, 255);        ///< orange: the mask's only (tips, over clothes)
 const cv::Vec3b kSilhouetteOnly(255, 0, 255);  ///< magenta: the silhouette's only (the veil)
 }  // namespace overlay_colour
 /// Picture for people: hair tinted, background dimmed, outline (of the mask) and strokes
