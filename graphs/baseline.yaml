@@ -30,7 +30,7 @@ nodes:
       guess: guess.guess
       face: guess.face
     params: { dark_locks: true, reach: true, veil_share: 0.5, veil_face_share: 0.3, veil_far: true,
-              veil_local: true, veil_smooth: true }   # as graphs/default.yaml
+              clothes: true, veil_local: true, veil_smooth: true }   # as graphs/default.yaml
   orient2d:
     type: orient2d
     foreach: views

@@ -38,7 +38,8 @@ const NodeSpec& spec() {
                      "hair mask at working height, 255 = hair (at least half of a pixel)", ".png"),
           outputPort("silhouette", port::kMask,
                      "the mask the 3D stages take (hull, orientations, trace): without the "
-                     "reach's tips and the veil under veil_share hair (README)",
+                     "reach's tips and strands over dark clothes, and with the veil under "
+                     "veil_share hair (README)",
                      ".png"),
           outputPort("grey", port::kImage,
                      "segmented grey photo (brightness preset applied), 0 off the silhouette",
@@ -79,6 +80,9 @@ const NodeSpec& spec() {
                     "the mask drops smooth pixels the veil rule keeps as hair but lighter than "
                     "the hair (shaded skin: an ear's folds; ours; not in the silhouette: see "
                     "README, \"The smooth veil\")"),
+          boolParam("clothes", "false",
+                    "the mask adds the strands over dark clothes, where no face was found "
+                    "(ours; not in the silhouette: see README, \"Strands over dark clothes\")"),
       }};
   return s;
 }
@@ -174,6 +178,7 @@ void run(NodeContext& ctx) {
     opt.veil_far = p.getBool("veil_far");
     opt.veil_local = p.getBool("veil_local");
     opt.veil_smooth = p.getBool("veil_smooth");
+    opt.clothes = p.getBool("clothes");
     opt.find_face = !ctx.view() || faceMayShow(ctx.view()->azimuth_deg);
     ctx.progress(0.2, "GrabCut");
     // Not waiting for the Lab lattice here: GrabCut does not need it, and it is built on the
@@ -202,7 +207,7 @@ void run(NodeContext& ctx) {
   ctx.progress(1.0);
 }
 
-const NodeDescriptor kDescriptor{kAbiVersion, "segment", 18, &spec, &run};
+const NodeDescriptor kDescriptor{kAbiVersion, "segment", 20, &spec, &run};
 
 }  // namespace
 

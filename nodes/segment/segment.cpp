@@ -64,6 +64,10 @@ constexpr float kStrandReach = 30.0f;     ///< the reach: this far from the gues
 constexpr int kStrandBridge = 2;          ///< its tips link through gaps of twice this (px)
 constexpr float kStrandGuard = 3.0f;      ///< beyond the near band, this far from the non-hair
 constexpr int kStrandSpeck = 100;         ///< smooth specks (px) under this are gaps, not skin
+/// A pixel only the strokes' colours call not hair is taken when its colour lies this near
+/// the hair-backdrop line (squared misfit per |hair - backdrop|^2; curly 000 and 090 with
+/// strokes +0.034 and +0.008 at 0.01, 090 -0.009 at 0.05).
+constexpr float kOffColourMisfit = 0.01f;
 /// Least share of smooth skin in that box for dropSkinMixes: smaller smooth patches are holes
 /// in the hair as often as skin.
 constexpr float kSkinMinShare = 0.15f;
@@ -131,6 +135,12 @@ constexpr float kVeilSmoothShare = 1.0f;
 /// ... this with a face found (the smooth lit locks round a lit face: long 000 -0.002, long 315
 /// -0.0045 at 1.0).
 constexpr float kVeilSmoothFaceShare = 0.7f;
+// Strands over dark clothes (`clothes`; tuned on the seven captures, see README).
+constexpr float kClothesDark = 0.35f;   ///< clothes: darker than this share of the hair's mean
+constexpr double kClothesSigma = 15.0;  ///< the clothes' and the hair's local Gaussian means (px)
+constexpr float kClothesReach = 30.0f;  ///< candidates this near the mask (px)
+/// ... whose colour lies this near the hair-clothes line (squared misfit per |hair - clothes|^2).
+constexpr float kClothesMisfit = 0.05f;
 
 /// Largest detected face (image coordinates), or an empty rect. Retries on a 2x image when
 /// the face is small.
@@ -910,7 +920,19 @@ cv::Mat addStrandsOverBackdrop(const cv::Mat& bgr, const cv::Mat& mask, const St
   // the user said not hair, and nearer the backdrop than to the figure's non-hair (a smooth
   // cheek beside a lock is in the lock's shadow, darker, and near the hair's colour).
   cv::Mat allowed = near & (textured | ~sil);
-  if (!cues.not_hair.empty()) allowed &= ~cues.not_hair(roi);
+  // What only the strokes' colours call not hair is a hair-backdrop mix all the same when
+  // its colour lies on the line between the two: frizz over the backdrop whose mixes come
+  // near a grey shirt's colours (curly 000 with strokes lost its frizz, 0.945 -> 0.903); the
+  // skin of a profile under frizz is off that line.
+  const cv::Mat off =
+      cues.off_colour.empty() ? cv::Mat::zeros(sub.size(), CV_8U) : cv::Mat(cues.off_colour(roi));
+  if (!cues.not_hair.empty()) allowed &= ~(cues.not_hair(roi) & ~off);
+  auto onHairBackdropLine = [&](int y, int x, const cv::Vec3f& h) {
+    float a, r2, n2;
+    return detail::hairShare(lin.at<cv::Vec3f>(y, x), h, mc.backdrop.at<cv::Vec3f>(y, x), h, false,
+                             a, r2, n2) &&
+           a >= 0.5f && r2 < kOffColourMisfit * n2;
+  };
   // Each pixel reads the inputs and writes only itself: rows in parallel.
   tbb::parallel_for(0, sub.rows, [&](int y) {
     for (int x = 0; x < sub.cols; ++x) {
@@ -922,7 +944,9 @@ cv::Mat addStrandsOverBackdrop(const cv::Mat& bgr, const cv::Mat& mask, const St
                              mc.skin.at<cv::Vec3f>(y, x),
                              mc.have_skin.at<float>(y, x) >= kStrandMinShare, a, r2, n2))
         continue;  // hair and background alike: no telling
-      if (a >= 0.5f && r2 < kStrandResidual * n2) sub.at<uint8_t>(y, x) = 255;
+      if (a >= 0.5f && r2 < kStrandResidual * n2 &&
+          (!off.at<uint8_t>(y, x) || onHairBackdropLine(y, x, mc.hair)))
+        sub.at<uint8_t>(y, x) = 255;
     }
   });
   if (!reach_on) return out;
@@ -943,7 +967,7 @@ cv::Mat addStrandsOverBackdrop(const cv::Mat& bgr, const cv::Mat& mask, const St
         local_hair = weightedMean(lin, wc, kStrandRadius, have_local);
       });
   cv::Mat open = textured | ~sil;
-  if (!cues.not_hair.empty()) open &= ~cues.not_hair(roi);
+  if (!cues.not_hair.empty()) open &= ~(cues.not_hair(roi) & ~off);
   cv::Mat candidate = cv::Mat::zeros(sub.size(), CV_8U);
   tbb::parallel_for(0, sub.rows, [&](int y) {
     for (int x = 0; x < sub.cols; ++x) {
@@ -962,6 +986,10 @@ cv::Mat addStrandsOverBackdrop(const cv::Mat& bgr, const cv::Mat& mask, const St
       if (!half && have_local.at<float>(y, x) >= kStrandMinShare)
         half = detail::hairShare(c, local_hair.at<cv::Vec3f>(y, x), p, q, use_q, a, r2, n2) &&
                a >= 0.5f && r2 < kStrandResidual * n2;
+      if (half && off.at<uint8_t>(y, x))
+        half = onHairBackdropLine(y, x, mc.hair) ||
+               (have_local.at<float>(y, x) >= kStrandMinShare &&
+                onHairBackdropLine(y, x, local_hair.at<cv::Vec3f>(y, x)));
       if (half) candidate.at<uint8_t>(y, x) = 255;
     }
   });
@@ -1118,6 +1146,60 @@ cv::Mat addDarkLocks(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues& 
   for (int y = 0; y < sub.rows; ++y)
     for (int x = 0; x < sub.cols; ++x)
       if (add[size_t(cc.at<int>(y, x))] && cc.at<int>(y, x) > 0) sub.at<uint8_t>(y, x) = 255;
+  return out;
+}
+
+cv::Mat addStrandsOverClothes(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues& cues) {
+  cv::Mat out = mask >= 128;
+  if (cues.backdrop.empty() || cues.silhouette.empty()) return out;
+  const cv::Rect hair = cv::boundingRect(out);
+  if (hair.empty()) return out;
+  // Colours come from a few sigmas away: the mask's box and twice the reach.
+  const int m = 2 * int(kClothesReach);
+  const cv::Rect roi = cv::Rect(hair.x - m, hair.y - m, hair.width + 2 * m, hair.height + 2 * m) &
+                       cv::Rect(0, 0, bgr.cols, bgr.rows);
+  cv::Mat sub = out(roi);  // a view: additions land in `out`
+  const cv::Mat hair0 = sub.clone(), backdrop = cues.backdrop(roi), sil = cues.silhouette(roi);
+  const cv::Mat lin = linearLight(bgr(roi));
+  const cv::Mat core = detail::maskCore(hair0);
+  if (cv::countNonZero(core) < 200) return out;
+  const cv::Scalar hm = cv::mean(lin, core);
+  const cv::Vec3f hair_mean{float(hm[0]), float(hm[1]), float(hm[2])};
+  const float dark = kClothesDark * (hair_mean[0] + hair_mean[1] + hair_mean[2]);
+  // The clothes' colour: the figure's non-hair much darker than the hair, textured or not (a
+  // shirt under strands is textured by them; skin is lighter than the strands over it, which
+  // is the veil's side).
+  cv::Mat clothes = sil & ~hair0 & ~backdrop;
+  tbb::parallel_for(0, sub.rows, [&](int y) {
+    const cv::Vec3f* c = lin.ptr<cv::Vec3f>(y);
+    uint8_t* k = clothes.ptr<uint8_t>(y);
+    for (int x = 0; x < sub.cols; ++x)
+      if (k[x] && c[x][0] + c[x][1] + c[x][2] >= dark) k[x] = 0;
+  });
+  if (cv::countNonZero(clothes) < 200) return out;
+  cv::Mat have_clothes, clothes_mean, have_hair, local_hair, d_hair;
+  tbb::parallel_invoke(
+      [&] { clothes_mean = detail::gaussianMean(lin, clothes, kClothesSigma, have_clothes, 2); },
+      [&] { local_hair = detail::gaussianMean(lin, core, kClothesSigma, have_hair, 2); },
+      [&] { cv::distanceTransform(~hair0, d_hair, cv::DIST_L2, 3); });
+  cv::Mat open = sil & ~backdrop & ~hair0;
+  if (!cues.not_hair.empty()) open &= ~cues.not_hair(roi);
+  cv::Mat candidate = cv::Mat::zeros(sub.size(), CV_8U);
+  // Each pixel reads the inputs and writes only itself: rows in parallel.
+  tbb::parallel_for(0, sub.rows, [&](int y) {
+    for (int x = 0; x < sub.cols; ++x) {
+      if (!open.at<uint8_t>(y, x) || d_hair.at<float>(y, x) > kClothesReach) continue;
+      if (have_clothes.at<float>(y, x) < kVeilMinSkin) continue;
+      const cv::Vec3f h =
+          have_hair.at<float>(y, x) >= kVeilMinSkin ? local_hair.at<cv::Vec3f>(y, x) : hair_mean;
+      float a, r2, n2;
+      if (detail::hairShare(lin.at<cv::Vec3f>(y, x), h, clothes_mean.at<cv::Vec3f>(y, x), h, false,
+                            a, r2, n2) &&
+          a >= 0.5f && r2 < kClothesMisfit * n2)
+        candidate.at<uint8_t>(y, x) = 255;
+    }
+  });
+  sub |= linkedTo(candidate, hair0, kStrandBridge);
   return out;
 }
 
@@ -1652,8 +1734,10 @@ SegmentResult segmentHair(const cv::Mat& bgr, const StrokeLabels& labels,
     // Not where the user said not hair, nor where their strokes' colours say so (the skin of
     // a curly profile under frizz, beside the backdrop, unmixes as half hair).
     if (have_strokes && !labels.not_hair.empty()) cues.not_hair = labels.not_hair.clone();
-    if (!off_colour.empty())
+    if (!off_colour.empty()) {
+      cues.off_colour = cues.not_hair.empty() ? off_colour : (off_colour & ~cues.not_hair);
       cues.not_hair = cues.not_hair.empty() ? off_colour : (cues.not_hair | off_colour);
+    }
     mask = addStrandsOverBackdrop(bgr, mask, cues, options.reach, &reached);
     // The reach's tips are the mask's, not the silhouette's: the steps below see the mask
     // without them, and they join the mask at the end.
@@ -1680,6 +1764,10 @@ SegmentResult segmentHair(const cv::Mat& bgr, const StrokeLabels& labels,
   // (specks to dropIslands) linked to the hair that stays.
   if (!veil.empty()) mask = mask & ~veil;
   if (!reached.empty()) mask |= linkedTo(reached, mask, kStrandBridge);
+  // Strands over dark clothes, where no face was found (beside a face, the shaded neck and
+  // jaw pass for clothes: sintel 045 -0.032, wavy 045 -0.023 with it).
+  if (options.clothes && options.auto_guess && !res.face_found)
+    mask = addStrandsOverClothes(bgr, mask, cues);
   res.mask = mask;
   return res;
 }

@@ -89,13 +89,16 @@ struct SegmentOptions {
   /// rim) that the veil rule keeps as half hair or more, but lighter than the hair's mean (see
   /// README, "The smooth veil"). The silhouette keeps them.
   bool veil_smooth = false;
+  /// The mask adds the strands over dark clothes (addStrandsOverClothes): the silhouette not.
+  bool clothes = false;
 };
 
 struct SegmentResult {
   cv::Mat mask;  ///< CV_8U, 255 = hair: the truest estimate (at least half of a pixel hair)
   /// CV_8U, 255 = hair: the mask the 3D stages take (hull, orientations, trace): without the
-  /// reach's sparse tips and the veil between a quarter and `veil_share` hair (see README,
-  /// "Mask and silhouette"). The same as `mask` with the node's defaults.
+  /// reach's sparse tips and the strands over dark clothes, with the veil between a quarter
+  /// and `veil_share` hair (see README, "Mask and silhouette"). The same as `mask` with the
+  /// node's defaults.
   cv::Mat silhouette;
   cv::Mat trimap;  ///< GrabCut labels used to start (GC_BGD ... GC_PR_FGD)
   bool face_found = false;
@@ -154,6 +157,8 @@ struct StrandCues {
   cv::Mat textured;    ///< textured enough to be hair
   cv::Mat guess;       ///< the first guess's (probable) hair
   cv::Mat not_hair;    ///< the user's not-hair strokes (may be empty)
+  /// The part of `not_hair` that only the strokes' colours call not hair (may be empty).
+  cv::Mat off_colour;
 };
 /// Adds the pixels that are at least half hair over the plain background: each candidate's
 /// colour (linear light) is unmixed into the hair's colour (the mask's core), the backdrop's
@@ -202,6 +207,15 @@ cv::Mat dropSkinMixes(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues&
                       cv::Mat* veil = nullptr, float veil_share = 0.0f,
                       float veil_face_share = 0.0f, bool veil_far = false, bool veil_local = false,
                       bool veil_smooth = false);
+
+/// Adds the strands over dark clothes: pixels off the mask within 30 px of it, on the figure
+/// off the backdrop and not under a not-hair stroke, whose colour (linear light) unmixes into
+/// the hair's local colour (the mask core's Gaussian mean, sigma 15 px) and the clothes' (the
+/// Gaussian mean of the figure's non-hair darker than 0.35 of the hair's mean lightness,
+/// textured or not: strands over a shirt texture it) as at least half hair, on the line
+/// between them (squared misfit under 0.05 of |hair - clothes|^2), linked to the mask through
+/// gaps of at most 4 px. Only adds.
+cv::Mat addStrandsOverClothes(const cv::Mat& bgr, const cv::Mat& mask, const StrandCues& cues);
 
 /// Adds dark locks GrabCut lost beside the mask: connected regions off the backdrop, not
 /// under a not-hair stroke, of the hair's chromaticity (k-means of the mask core's Lab a, b,
@@ -253,11 +267,12 @@ std::vector<std::string> checkMask(const cv::Mat& mask, const std::string& what)
 
 /// Grey photo with 0 outside the mask (orient2d's input).
 cv::Mat segmentedGrey(const cv::Mat& bgr, const cv::Mat& mask);
-/// The overlay's tints (BGR): the hair of both masks, the mask's own pixels (the reach's tips),
+/// The overlay's tints (BGR): the hair of both masks, the mask's own pixels (the reach's tips,
+/// the strands over dark clothes),
 /// the silhouette's own (the veil the 3D stages keep and the mask leaves out).
 namespace overlay_colour {
 const cv::Vec3b kHair(0, 255, 0);              ///< green: hair in both
-const cv::Vec3b kMaskOnly(0, 140, 255);        ///< orange: the mask's only (the reach's tips)
+const cv::Vec3b kMaskOnly(0, 140, 255);        ///< orange: the mask's only (tips, over clothes)
 const cv::Vec3b kSilhouetteOnly(255, 0, 255);  ///< magenta: the silhouette's only (the veil)
 }  // namespace overlay_colour
 /// Picture for people: hair tinted, background dimmed, outline (of the mask) and strokes
