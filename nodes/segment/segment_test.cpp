@@ -748,6 +748,67 @@ TEST(Segment, AVeilUnderHalfHairIsTheMasksNotTheSilhouettes) {
             0.2 * cv::countNonZero(thin));
 }
 
+namespace {
+
+/// The far-veil tests' scene: dense hair from column 20 (the backdrop left of it) but for a
+/// 6 px strip of smooth skin at 150; 35-50 px right of it, a band of one-pixel strands every
+/// fourth column over skin of `gap`'s colour (noise `gap_noise`), with a pixel of `*edge`'s
+/// colour right of each strand when `edge` is given; below the band, a patch of lit hair
+/// lighter than half way to the skin but bluer than the line from hair to skin (a blond light).
+struct VeilBandScene {
+  cv::Mat img, mask, band, strands, edges, lit, gaps, dense;
+  StrandCues cues;
+};
+
+VeilBandScene veilBandScene(const cv::Vec3b& gap, int gap_noise, const cv::Vec3b* edge,
+                            uint64_t seed) {
+  const int W = 320, H = 220;
+  const cv::Vec3b bg = kMixBackdrop, hair = kMixHair, skin = kMixSkin;
+  VeilBandScene v;
+  v.img = cv::Mat(H, W, CV_8UC3, cv::Scalar(bg[0], bg[1], bg[2]));
+  v.mask = cv::Mat::zeros(H, W, CV_8U);
+  v.band = v.mask.clone();
+  v.strands = v.mask.clone();
+  v.edges = v.mask.clone();
+  v.lit = v.mask.clone();
+  cv::Mat strip = v.mask.clone();
+  strip(cv::Rect(150, 0, 6, H)).setTo(255);
+  v.band(cv::Rect(191, 40, 16, 110)).setTo(255);
+  for (int x = 191; x < 207; x += 4) {
+    v.strands(cv::Rect(x, 40, 1, 110)).setTo(255);
+    if (edge) v.edges(cv::Rect(x + 1, 40, 1, 110)).setTo(255);
+  }
+  v.lit(cv::Rect(191, 165, 16, 30)).setTo(255);
+  v.mask.colRange(20, W).setTo(255);
+  v.mask &= ~strip;
+  v.gaps = v.band & ~v.strands & ~v.edges;
+  v.dense = v.mask & ~v.band & ~v.lit;
+  const cv::Vec3b light = mix(hair, skin, 0.3),
+                  blond(uint8_t(std::min(255, light[0] + 40)), light[1], uint8_t(light[2] - 30));
+  cv::RNG rng(seed);
+  for (int y = 0; y < H; ++y)
+    for (int x = 20; x < W; ++x) {
+      cv::Vec3b& p = v.img.at<cv::Vec3b>(y, x);
+      if (strip.at<uint8_t>(y, x))
+        p = skin;
+      else if (v.gaps.at<uint8_t>(y, x))
+        p = noisy(rng, gap, gap_noise);
+      else if (v.edges.at<uint8_t>(y, x))
+        p = noisy(rng, *edge, 3);
+      else if (v.lit.at<uint8_t>(y, x))
+        p = noisy(rng, blond, 6);
+      else
+        p = noisy(rng, hair, 6);
+    }
+  v.cues.backdrop = cv::Mat::zeros(H, W, CV_8U);
+  v.cues.backdrop.colRange(0, 20).setTo(255);
+  v.cues.silhouette = ~v.cues.backdrop;
+  v.cues.textured = v.mask.clone();
+  return v;
+}
+
+}  // namespace
+
 // A veil beyond the veil rule's skin reach (35-50 px from a 6 px strip of smooth skin, under
 // 2 % of it at sigma 15 px): strands every fourth column over the skin, as behind a profile's
 // ear. With `veil_far` the mask drops the skin between the strands, pixel by pixel (the
@@ -755,44 +816,10 @@ TEST(Segment, AVeilUnderHalfHairIsTheMasksNotTheSilhouettes) {
 // lit hair as light as the skin's side but off the hair-skin line (a blond light); the
 // silhouette stays as it was, and without `veil_far` nothing more goes.
 TEST(Segment, AFarVeilsSkinIsTheMasksNotTheSilhouettes) {
-  const int W = 320, H = 220;
-  const cv::Vec3b bg = kMixBackdrop, hair = kMixHair, skin = kMixSkin;
-  cv::Mat img(H, W, CV_8UC3, cv::Scalar(bg[0], bg[1], bg[2]));
-  cv::Mat mask = cv::Mat::zeros(H, W, CV_8U), strip = mask.clone(), band = mask.clone();
-  cv::Mat strands = mask.clone(), lit = mask.clone();
-  strip(cv::Rect(150, 0, 6, H)).setTo(255);
-  band(cv::Rect(191, 40, 16, 110)).setTo(255);
-  for (int x = 191; x < 207; x += 4) strands(cv::Rect(x, 40, 1, 110)).setTo(255);
-  lit(cv::Rect(191, 165, 16, 30)).setTo(255);
-  mask.colRange(20, W).setTo(255);
-  mask &= ~strip;
-  const cv::Mat gaps = band & ~strands, dense = mask & ~band & ~lit;
-  // Lit hair: lighter than half way to the skin, but bluer than the line from hair to skin.
-  const cv::Vec3b light = mix(hair, skin, 0.3),
-                  blond(uint8_t(std::min(255, light[0] + 40)), light[1], uint8_t(light[2] - 30));
-  cv::RNG rng(29);
-  auto noisy = [&](const cv::Vec3b& c) {
-    const int d = rng.uniform(-6, 7);
-    return cv::Vec3b(cv::saturate_cast<uint8_t>(c[0] + d), cv::saturate_cast<uint8_t>(c[1] + d),
-                     cv::saturate_cast<uint8_t>(c[2] + d));
-  };
-  for (int y = 0; y < H; ++y)
-    for (int x = 20; x < W; ++x) {
-      cv::Vec3b& p = img.at<cv::Vec3b>(y, x);
-      if (strip.at<uint8_t>(y, x))
-        p = skin;
-      else if (gaps.at<uint8_t>(y, x))
-        p = noisy(skin);
-      else if (lit.at<uint8_t>(y, x))
-        p = noisy(blond);
-      else
-        p = noisy(hair);
-    }
-  StrandCues cues;
-  cues.backdrop = cv::Mat::zeros(H, W, CV_8U);
-  cues.backdrop.colRange(0, 20).setTo(255);
-  cues.silhouette = ~cues.backdrop;
-  cues.textured = mask.clone();
+  const VeilBandScene v = veilBandScene(kMixSkin, 6, nullptr, 29);
+  const cv::Mat &img = v.img, &mask = v.mask, &band = v.band, &strands = v.strands, &lit = v.lit,
+                &gaps = v.gaps, &dense = v.dense;
+  const StrandCues& cues = v.cues;
   const cv::Mat plain = dropSkinMixes(img, mask, cues, cv::Mat());
   cv::Mat veil, near_veil;
   const cv::Mat near_out =
@@ -816,44 +843,11 @@ TEST(Segment, AFarVeilsSkinIsTheMasksNotTheSilhouettes) {
 // the strands, the dense hair and a lit patch off the hair-skin line; the silhouette is the
 // same, and without `veil_local` the edges stay.
 TEST(Segment, ALocalVeilsEdgesAreUnmixedAgainstTheSkinBesideThem) {
-  const int W = 320, H = 220;
-  const cv::Vec3b bg = kMixBackdrop, hair = kMixHair, skin = kMixSkin;
-  const cv::Vec3b shaded = mix(hair, skin, 0.35), edge_colour = mix(hair, shaded, 0.3);
-  cv::Mat img(H, W, CV_8UC3, cv::Scalar(bg[0], bg[1], bg[2]));
-  cv::Mat mask = cv::Mat::zeros(H, W, CV_8U), strip = mask.clone(), band = mask.clone();
-  cv::Mat strands = mask.clone(), edges = mask.clone(), lit = mask.clone();
-  strip(cv::Rect(150, 0, 6, H)).setTo(255);
-  band(cv::Rect(191, 40, 16, 110)).setTo(255);
-  for (int x = 191; x < 207; x += 4) {
-    strands(cv::Rect(x, 40, 1, 110)).setTo(255);
-    edges(cv::Rect(x + 1, 40, 1, 110)).setTo(255);
-  }
-  lit(cv::Rect(191, 165, 16, 30)).setTo(255);
-  mask.colRange(20, W).setTo(255);
-  mask &= ~strip;
-  const cv::Mat gaps = band & ~strands & ~edges, dense = mask & ~band & ~lit;
-  const cv::Vec3b light = mix(hair, skin, 0.3),
-                  blond(uint8_t(std::min(255, light[0] + 40)), light[1], uint8_t(light[2] - 30));
-  cv::RNG rng(31);
-  for (int y = 0; y < H; ++y)
-    for (int x = 20; x < W; ++x) {
-      cv::Vec3b& p = img.at<cv::Vec3b>(y, x);
-      if (strip.at<uint8_t>(y, x))
-        p = skin;
-      else if (gaps.at<uint8_t>(y, x))
-        p = noisy(rng, shaded, 3);
-      else if (edges.at<uint8_t>(y, x))
-        p = noisy(rng, edge_colour, 3);
-      else if (lit.at<uint8_t>(y, x))
-        p = noisy(rng, blond, 6);
-      else
-        p = noisy(rng, hair, 6);
-    }
-  StrandCues cues;
-  cues.backdrop = cv::Mat::zeros(H, W, CV_8U);
-  cues.backdrop.colRange(0, 20).setTo(255);
-  cues.silhouette = ~cues.backdrop;
-  cues.textured = mask.clone();
+  const cv::Vec3b shaded = mix(kMixHair, kMixSkin, 0.35), edge_colour = mix(kMixHair, shaded, 0.3);
+  const VeilBandScene v = veilBandScene(shaded, 3, &edge_colour, 31);
+  const cv::Mat &img = v.img, &mask = v.mask, &strands = v.strands, &edges = v.edges, &lit = v.lit,
+                &gaps = v.gaps, &dense = v.dense;
+  const StrandCues& cues = v.cues;
   const cv::Mat plain = dropSkinMixes(img, mask, cues, cv::Mat());
   cv::Mat veil, far_veil;
   const cv::Mat far_out =
