@@ -53,6 +53,8 @@ nodes:
     # veil_local, veil_smooth (segment version 20): the far veil's pixels unmixed against the
     # skin beside them, and smooth shaded skin (an ear's folds) that the veil rule kept:
     # harolongo 090 0.818 -> 0.842, curly 270 0.905 -> 0.922; the silhouette keeps them.
+    # Segment version 21: the far veil also where the skin near is shaded as dark as the hair
+    # (harolongo 135 0.848 -> 0.850).
     params: { dark_locks: true, reach: true, veil_share: 0.5, veil_face_share: 0.3, veil_far: true,
               clothes: true, veil_local: true, veil_smooth: true }
   orient2d:

@@ -207,7 +207,7 @@ void run(NodeContext& ctx) {
   ctx.progress(1.0);
 }
 
-const NodeDescriptor kDescriptor{kAbiVersion, "segment", 20, &spec, &run};
+const NodeDescriptor kDescriptor{kAbiVersion, "segment", 21, &spec, &run};
 
 }  // namespace
 

@@ -107,6 +107,11 @@ constexpr double kVeilFarSigma = 45.0;
 /// |hair - skin|^2) and under half hair goes: lit strands are off that line in chromaticity
 /// (wavy 270's blond lights, 0.919 -> 0.907 without it), skin between strands on it.
 constexpr float kVeilFarMisfit = 0.002f;
+/// The far veil where the skin within reach is as dark as the hair (shaded): the pixel's own
+/// colour against the far skin mean, on its line within this squared misfit (the shading
+/// between puts it off the line more than between strands; harolongo 135 +0.0019, sintel 225
+/// +0.0016 at 0.02; sintel 135 -0.0011 at 0.05).
+constexpr float kVeilShadedMisfit = 0.02f;
 /// The mask's local veil (`veil_local`): where the far veil's test keeps a pixel, its colour is
 /// unmixed again against the lightest figure pixel within this radius (px) instead of the far
 /// skin mean (the skin's shading changes over the 45 px of that mean; between dense strands
@@ -750,7 +755,20 @@ void dropVeilRegions(const cv::Mat& lin, const cv::Mat& bgr, cv::Mat& sub,
       // turned view (the face's skin colours hold the hair's browns), and a dark lock beside
       // one unmixes as all "skin" (sintel 315's far lock, 0.920 -> 0.830 without this).
       const cv::Vec3f s = skin_mean.at<cv::Vec3f>(y, x);
-      if (hair_sum > kVeilMaxHairToSkin * (s[0] + s[1] + s[2])) continue;
+      if (hair_sum > kVeilMaxHairToSkin * (s[0] + s[1] + s[2])) {
+        // The skin near is shaded as dark as the hair (a jaw's underside beside the neck):
+        // the far veil judges the pixel against the wider, lit skin instead.
+        if (!far || have_far.at<float>(y, x) < kVeilMinSkin) continue;
+        const cv::Vec3f fs = far_mean.at<cv::Vec3f>(y, x);
+        if (hair_sum > kVeilMaxHairToSkin * (fs[0] + fs[1] + fs[2])) continue;
+        float a, r2, n2;
+        if ((detail::hairShare(lin.at<cv::Vec3f>(y, x), hair, fs, backdrop_mean.at<cv::Vec3f>(y, x),
+                               have_backdrop.at<float>(y, x) > kVeilMinBackdrop, a, r2, n2) &&
+             a < 0.5f && r2 < kVeilShadedMisfit * n2) ||
+            (veil_local && localVeilSkin(lin, backdrop, x, y, hair, fs)))
+          veil->at<uint8_t>(y, x) = 255;
+        continue;
+      }
       float a, r2, n2;
       if (!detail::hairShare(colour.at<cv::Vec3f>(y, x), hair, s, backdrop_mean.at<cv::Vec3f>(y, x),
                              have_backdrop.at<float>(y, x) > kVeilMinBackdrop, a, r2, n2))

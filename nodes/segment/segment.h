@@ -192,7 +192,9 @@ cv::Mat linkedTo(const cv::Mat& pixels, const cv::Mat& seeds, int bridge);
 /// beyond the returned one. With `veil_far` (no face found), `veil` also receives the far
 /// veil: pixels beyond that skin's reach (under 2 % of it at sigma 15 px) but within the
 /// skin's Gaussian mean at sigma 45 px, whose own colour is under half hair against it and
-/// lies on the hair-skin line (squared misfit under 0.002 of |hair - skin|^2). With
+/// lies on the hair-skin line (squared misfit under 0.002 of |hair - skin|^2); and where the
+/// skin's mean within reach is as dark as the hair, the same test against the 45 px mean
+/// (misfit under 0.02). With
 /// `veil_local` too, a far-veil pixel kept by that test joins `veil` when the lightest pixel
 /// off the backdrop within 2 px lies under 0.4 hair on the hair-far-skin line (misfit under
 /// 0.005) and the pixel's colour unmixes into the hair's mean and that pixel as under half hair;

@@ -864,6 +864,55 @@ TEST(Segment, ALocalVeilsEdgesAreUnmixedAgainstTheSkinBesideThem) {
   EXPECT_LT(cv::countNonZero(veil & dense), 0.01 * cv::countNonZero(dense));
 }
 
+// A veil beside skin shaded as dark as the hair (a jaw's underside next to the neck): the
+// skin's mean within reach is too dark to unmix against, so the veil rule lets the veil be.
+// The far veil judges it against the wider mean, which takes in the lit skin 60 px on: the
+// skin between the strands (between the shade and the light) goes from the mask, the
+// strands and the dense hair stay, the silhouette is the same; without `veil_far` it stays.
+TEST(Segment, AVeilBesideShadedSkinIsJudgedAgainstTheLitSkin) {
+  const int W = 320, H = 200;
+  const cv::Vec3b bg = kMixBackdrop, hair = kMixHair, skin = kMixSkin;
+  // Shaded: an eighth of the skin's light, darker than the hair; medium: the skin behind the
+  // veil, between the shade and the light.
+  const cv::Vec3b shaded = mix(cv::Vec3b(0, 0, 0), skin, 0.88), medium = mix(shaded, skin, 0.7);
+  cv::Mat img(H, W, CV_8UC3, cv::Scalar(bg[0], bg[1], bg[2]));
+  cv::Mat mask = cv::Mat::zeros(H, W, CV_8U), dark = mask.clone(), lit = mask.clone();
+  cv::Mat band = mask.clone(), strands = mask.clone();
+  dark(cv::Rect(150, 0, 8, H)).setTo(255);
+  lit(cv::Rect(236, 0, 8, H)).setTo(255);
+  band(cv::Rect(162, 30, 16, 140)).setTo(255);
+  for (int x = 162; x < 178; x += 4) strands(cv::Rect(x, 30, 1, 140)).setTo(255);
+  mask.colRange(20, W).setTo(255);
+  mask &= ~dark & ~lit;
+  const cv::Mat gaps = band & ~strands, dense = mask & ~band;
+  cv::RNG rng(37);
+  for (int y = 0; y < H; ++y)
+    for (int x = 20; x < W; ++x) {
+      cv::Vec3b& p = img.at<cv::Vec3b>(y, x);
+      if (dark.at<uint8_t>(y, x))
+        p = shaded;
+      else if (lit.at<uint8_t>(y, x))
+        p = skin;
+      else if (gaps.at<uint8_t>(y, x))
+        p = noisy(rng, medium, 2);
+      else
+        p = noisy(rng, hair, 6);
+    }
+  StrandCues cues = leftBackdropCues(mask);
+  const cv::Mat plain = dropSkinMixes(img, mask, cues, cv::Mat());
+  cv::Mat veil, near_veil;
+  const cv::Mat near_out =
+      dropSkinMixes(img, mask, cues, cv::Mat(), cv::Rect(), &near_veil, 0.5f, 0.3f, false);
+  const cv::Mat out =
+      dropSkinMixes(img, mask, cues, cv::Mat(), cv::Rect(), &veil, 0.5f, 0.3f, true);
+  EXPECT_EQ(cv::countNonZero(out != plain), 0);  // the silhouette is the same
+  EXPECT_EQ(cv::countNonZero(out & band), cv::countNonZero(band));
+  EXPECT_LT(cv::countNonZero(near_veil & gaps), 0.05 * cv::countNonZero(gaps));
+  EXPECT_GT(cv::countNonZero(veil & gaps), 0.9 * cv::countNonZero(gaps));
+  EXPECT_LT(cv::countNonZero(veil & strands), 0.05 * cv::countNonZero(strands));
+  EXPECT_LT(cv::countNonZero(veil & dense), 0.01 * cv::countNonZero(dense));
+}
+
 // A veil beyond any smooth skin's reach (290 px from the only smooth patch), beside a bald
 // scalp that the strands texture (off the mask, but not smooth: no skin by the veil rule), as
 // at a profile's crown. With `veil_local` the figure off the mask, 4 px and more from it, is
