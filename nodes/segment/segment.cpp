@@ -733,6 +733,20 @@ void dropVeilRegions(const cv::Mat& lin, const cv::Mat& bgr, cv::Mat& sub,
   const float share = face_found ? kVeilFaceShare : kVeilShare;
   const float cut = veil ? std::max(share, veil_share) : share;
   const cv::Mat before = sub.clone();
+  // The far veil's test of one pixel against the skin's mean at kVeilFarSigma: its own colour
+  // under half hair on the hair-skin line (squared misfit under `misfit`), or skin by the
+  // local veil; such a pixel joins `veil`.
+  auto farVeil = [&](int x, int y, float misfit) {
+    if (!far || have_far.at<float>(y, x) < kVeilMinSkin) return;
+    const cv::Vec3f s = far_mean.at<cv::Vec3f>(y, x);
+    if (hair_sum > kVeilMaxHairToSkin * (s[0] + s[1] + s[2])) return;
+    float a, r2, n2;
+    if ((detail::hairShare(lin.at<cv::Vec3f>(y, x), hair, s, backdrop_mean.at<cv::Vec3f>(y, x),
+                           have_backdrop.at<float>(y, x) > kVeilMinBackdrop, a, r2, n2) &&
+         a < 0.5f && r2 < misfit * n2) ||
+        (veil_local && localVeilSkin(lin, backdrop, x, y, hair, s)))
+      veil->at<uint8_t>(y, x) = 255;
+  };
   // Each pixel reads the inputs and writes only itself: rows in parallel.
   tbb::parallel_for(0, sub.rows, [&](int y) {
     for (int x = 0; x < sub.cols; ++x) {
@@ -740,15 +754,7 @@ void dropVeilRegions(const cv::Mat& lin, const cv::Mat& bgr, cv::Mat& sub,
       if (have_skin.at<float>(y, x) < kVeilMinSkin) {
         // Beyond the skin's reach the region's colour says little (the skin mean is far), so
         // the far veil is judged pixel by pixel: a pixel of skin colour between strands goes.
-        if (!far || have_far.at<float>(y, x) < kVeilMinSkin) continue;
-        const cv::Vec3f s = far_mean.at<cv::Vec3f>(y, x);
-        if (hair_sum > kVeilMaxHairToSkin * (s[0] + s[1] + s[2])) continue;
-        float a, r2, n2;
-        if ((detail::hairShare(lin.at<cv::Vec3f>(y, x), hair, s, backdrop_mean.at<cv::Vec3f>(y, x),
-                               have_backdrop.at<float>(y, x) > kVeilMinBackdrop, a, r2, n2) &&
-             a < 0.5f && r2 < kVeilFarMisfit * n2) ||
-            (veil_local && localVeilSkin(lin, backdrop, x, y, hair, s)))
-          veil->at<uint8_t>(y, x) = 255;
+        farVeil(x, y, kVeilFarMisfit);
         continue;
       }
       // The same test locally: smooth patches of the hair's own shadows pass for skin in a
@@ -758,15 +764,7 @@ void dropVeilRegions(const cv::Mat& lin, const cv::Mat& bgr, cv::Mat& sub,
       if (hair_sum > kVeilMaxHairToSkin * (s[0] + s[1] + s[2])) {
         // The skin near is shaded as dark as the hair (a jaw's underside beside the neck):
         // the far veil judges the pixel against the wider, lit skin instead.
-        if (!far || have_far.at<float>(y, x) < kVeilMinSkin) continue;
-        const cv::Vec3f fs = far_mean.at<cv::Vec3f>(y, x);
-        if (hair_sum > kVeilMaxHairToSkin * (fs[0] + fs[1] + fs[2])) continue;
-        float a, r2, n2;
-        if ((detail::hairShare(lin.at<cv::Vec3f>(y, x), hair, fs, backdrop_mean.at<cv::Vec3f>(y, x),
-                               have_backdrop.at<float>(y, x) > kVeilMinBackdrop, a, r2, n2) &&
-             a < 0.5f && r2 < kVeilShadedMisfit * n2) ||
-            (veil_local && localVeilSkin(lin, backdrop, x, y, hair, fs)))
-          veil->at<uint8_t>(y, x) = 255;
+        farVeil(x, y, kVeilShadedMisfit);
         continue;
       }
       float a, r2, n2;
